@@ -1,0 +1,10 @@
+"""hps-mujoco: a MuJoCo testbed for hydro-pneumatic suspension (HPS) design of heavy vehicles.
+
+Physics (:mod:`.strut`, :mod:`.params`, :mod:`.roads`, :mod:`.metrics`) is plain NumPy; MuJoCo is
+used by :mod:`.model`, :mod:`.passive` and :mod:`.rollout`.
+"""
+
+from .params import ParameterError, QuarterVehicleParams, StrutParams
+
+__version__ = "0.1.0"
+__all__ = ["ParameterError", "QuarterVehicleParams", "StrutParams", "__version__"]

@@ -1,0 +1,142 @@
+"""Assemble MuJoCo models from the MJCF files with ``mujoco.MjSpec``.
+
+A batch of N candidates is N copies of a vehicle unit attached into one model (prefix ``c<i>/``),
+side by side and without contacts between copies. The unit's physical values are overwritten from
+the parameter dataclasses, so the dataclasses are the single source of truth and the MJCF carries
+the paper's values as documented defaults.
+
+Only this module and :mod:`hps_mujoco.passive` / :mod:`hps_mujoco.rollout` import MuJoCo.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Sequence
+
+import mujoco
+import numpy as np
+
+from .params import ParameterError, QuarterVehicleParams
+
+INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+COPY_SPACING_M = 3.0  # lateral spacing of the copies in a batch, m (visual only)
+
+
+def mjcf_path(name: str) -> Path:
+    """Absolute path of a file shipped in the ``mjcf`` package directory."""
+    return Path(str(resources.files("mjcf").joinpath(name)))
+
+
+def copy_prefix(i: int) -> str:
+    """Name prefix of copy ``i`` in a batch model."""
+    return f"c{i}/"
+
+
+@dataclass(frozen=True)
+class PlateBatchLayout:
+    """Where each copy's quantities live in the compiled batch model; arrays of shape (n,), int.
+
+    road_qpos / road_dof: the plate joint; sprung_dof / unsprung_dof: body and wheel joints;
+    strut_tendon / tire_tendon: tendon ids; tire_stiffness N/m and tire_spring_length m per copy;
+    accelerometer_z: sensordata index of the body accelerometer's vertical reading (m/s^2, + g at rest).
+    """
+
+    n: int
+    road_qpos: np.ndarray
+    road_dof: np.ndarray
+    sprung_qpos: np.ndarray
+    unsprung_qpos: np.ndarray
+    sprung_dof: np.ndarray
+    unsprung_dof: np.ndarray
+    strut_tendon: np.ndarray
+    tire_tendon: np.ndarray
+    tire_stiffness: np.ndarray
+    tire_spring_length: np.ndarray
+    accelerometer_z: np.ndarray
+
+
+def check_timestep(dt: float) -> float:
+    """Validate a time step in s: finite, 1e-6 <= dt <= 0.01."""
+    try:
+        v = float(dt)
+    except (TypeError, ValueError):
+        raise ParameterError(f"dt must be a number (s), got {dt!r}") from None
+    if not (np.isfinite(v) and 1e-6 <= v <= 0.01):
+        raise ParameterError(f"dt = {dt!r} s is outside the allowed range [1e-06, 0.01]")
+    return v
+
+
+def check_integrator(name: str) -> int:
+    """MuJoCo integrator enum for ``euler``, ``implicitfast`` or ``rk4``."""
+    try:
+        return INTEGRATORS[name]
+    except KeyError:
+        raise ParameterError(f"integrator = {name!r} is not one of {sorted(INTEGRATORS)}") from None
+
+
+def _plate_unit(vehicle: QuarterVehicleParams) -> mujoco.MjSpec:
+    """One quarter vehicle on its road plate, with masses and tire from ``vehicle``."""
+    spec = mujoco.MjSpec.from_file(str(mjcf_path("plate_road.xml")))
+    spec.geom("sprung_body").mass = vehicle.sprung_mass
+    spec.geom("wheel").mass = vehicle.unsprung_mass
+    tire = spec.tendon("tire")
+    tire.stiffness = [vehicle.tire_stiffness, 0.0, 0.0]  # MuJoCo 4: linear term, no polynomial terms
+    length = vehicle.static_tire_load / vehicle.tire_stiffness
+    tire.springlength = [length, length]
+    return spec
+
+
+def build_plate_batch(vehicles: Sequence[QuarterVehicleParams], dt: float = 1e-3,
+                      integrator: str = "rk4") -> tuple[mujoco.MjModel, PlateBatchLayout]:
+    """Compile N = len(vehicles) quarter vehicles on actuated plates into one model.
+
+    Returns the model (gravity from the first vehicle, time step ``dt`` s) and its layout.
+    """
+    if len(vehicles) == 0:
+        raise ParameterError("a batch needs at least one candidate (n >= 1)")
+    g = vehicles[0].gravity
+    if any(v.gravity != g for v in vehicles):
+        raise ParameterError("QuarterVehicleParams.gravity must be the same for every copy of a batch")
+    scene = mujoco.MjSpec.from_file(str(mjcf_path("batch_scene.xml")))
+    scene.option.timestep = check_timestep(dt)
+    scene.option.integrator = check_integrator(integrator)
+    scene.option.gravity = [0.0, 0.0, -g]
+    for i, vehicle in enumerate(vehicles):
+        frame = scene.worldbody.add_frame(pos=[COPY_SPACING_M * i, 0.0, 0.0])
+        scene.attach(_plate_unit(vehicle), frame=frame, prefix=copy_prefix(i))
+    model = scene.compile()
+    n = len(vehicles)
+
+    def ids(kind: mujoco.mjtObj, name: str) -> np.ndarray:
+        return np.array([mujoco.mj_name2id(model, kind, copy_prefix(i) + name) for i in range(n)])
+
+    jr, js, ju = (ids(mujoco.mjtObj.mjOBJ_JOINT, nm) for nm in ("road_z", "sprung_z", "unsprung_z"))
+    strut = ids(mujoco.mjtObj.mjOBJ_TENDON, "strut")
+    tire = ids(mujoco.mjtObj.mjOBJ_TENDON, "tire")
+    layout = PlateBatchLayout(
+        n=n, road_qpos=model.jnt_qposadr[jr].copy(), road_dof=model.jnt_dofadr[jr].copy(),
+        sprung_qpos=model.jnt_qposadr[js].copy(), unsprung_qpos=model.jnt_qposadr[ju].copy(),
+        sprung_dof=model.jnt_dofadr[js].copy(), unsprung_dof=model.jnt_dofadr[ju].copy(),
+        strut_tendon=strut, tire_tendon=tire,
+        tire_stiffness=model.tendon_stiffness[tire].copy(),
+        tire_spring_length=model.tendon_lengthspring[tire, 0].copy(),
+        accelerometer_z=model.sensor_adr[ids(mujoco.mjtObj.mjOBJ_SENSOR, "sprung_accelerometer")] + 2)
+    return model, layout
+
+
+def as_index(idx: np.ndarray) -> slice | np.ndarray:
+    """A basic slice equivalent to the integer array ``idx`` when it is an arithmetic progression
+    (views are much cheaper than fancy indexing in the per-step hot path), else ``idx`` itself."""
+    idx = np.asarray(idx)
+    if idx.size == 1:
+        return slice(int(idx[0]), int(idx[0]) + 1)
+    step = int(idx[1] - idx[0])
+    if step > 0 and np.all(np.diff(idx) == step):
+        return slice(int(idx[0]), int(idx[-1]) + 1, step)
+    return idx

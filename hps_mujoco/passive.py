@@ -1,0 +1,136 @@
+"""Scoped MuJoCo passive callbacks and the vectorised strut-force handler.
+
+``mujoco.set_mjcb_passive`` is process-wide. :func:`passive_forces` installs one dispatcher for
+the duration of a ``with`` block and routes each call to the handler registered for that
+``MjData`` (by address), so two models or two rollouts in one process never receive each other's
+forces; calls for unregistered data go to whatever callback was installed before. On exit the
+previous callback is restored.
+"""
+
+from __future__ import annotations
+
+import threading
+from contextlib import contextmanager
+from typing import Callable, Iterator
+
+import mujoco
+import numpy as np
+
+from .model import as_index
+from .strut import StrutCoefficients, StrutForceKernel
+
+Handler = Callable[[mujoco.MjModel, mujoco.MjData], None]
+
+_lock = threading.Lock()
+_handlers: dict[int, Handler] = {}
+_previous: Handler | None = None
+
+
+def _dispatch(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+    handler = _handlers.get(d._address)
+    if handler is not None:
+        handler(m, d)
+    elif _previous is not None:
+        _previous(m, d)
+
+
+@contextmanager
+def passive_forces(data: mujoco.MjData, handler: Handler) -> Iterator[None]:
+    """Route MuJoCo's passive callback to ``handler`` for ``data`` while the block runs."""
+    global _previous
+    with _lock:
+        if not _handlers:
+            _previous = mujoco.get_mjcb_passive()
+            mujoco.set_mjcb_passive(_dispatch)
+        _handlers[data._address] = handler
+    try:
+        yield
+    finally:
+        with _lock:
+            _handlers.pop(data._address, None)
+            if not _handlers:
+                mujoco.set_mjcb_passive(_previous)
+                _previous = None
+
+
+def fixed_tendon_terms(model: mujoco.MjModel, tendon_ids: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """For fixed tendons with the same number k of joints: k pairs (dof index (n,), coefficient (n,)).
+
+    The tendon length is sum_j coef_j q_j, so a tendon force f adds coef_j f to dof j.
+    """
+    counts = {int(model.tendon_num[t]) for t in tendon_ids}
+    if len(counts) != 1:
+        raise ValueError("all strut tendons must have the same number of joints")
+    k = counts.pop()
+    terms = []
+    for j in range(k):
+        adr = model.tendon_adr[tendon_ids] + j
+        if np.any(model.wrap_type[adr] != mujoco.mjtWrap.mjWRAP_JOINT):
+            raise ValueError("strut tendons must be fixed tendons (joint wraps only)")
+        dof = model.jnt_dofadr[model.wrap_objid[adr]]
+        terms.append((dof.astype(int), model.wrap_prm[adr].astype(float)))
+    return terms
+
+
+# Inputs to the force are clipped to these bounds: the force then stays bounded even if a candidate
+# diverges, so its state cannot run away and reset the whole MjData (which would ruin the other
+# candidates of the batch). A candidate that gets near them is flagged unstable by the rollout.
+DEFLECTION_CLIP_M = 1.0
+VELOCITY_CLIP_MPS = 20.0
+
+
+class StrutHandler:
+    """Adds the strut forces of all candidates to ``qfrc_passive`` in one vectorised call.
+
+    Struts are fixed tendons whose length is the strut *extension*; deflection (compression) is
+    ``rest_length - length``. Optionally makes fixed-tendon tires unilateral by cancelling their
+    pull when stretched past their spring length (the tire then carries no load).
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, strut_tendons: np.ndarray,
+                 rest_length: np.ndarray, coeffs: StrutCoefficients,
+                 unilateral_tires: np.ndarray | None = None) -> None:
+        if coeffs.n != len(strut_tendons):
+            raise ValueError(f"{coeffs.n} strut coefficient sets for {len(strut_tendons)} strut tendons")
+        self.coeffs = coeffs
+        self._kernel = StrutForceKernel(coeffs)
+        n = coeffs.n
+        self._x = np.empty(n)
+        self._xdot = np.empty(n)
+        self._lim = (np.full(n, -DEFLECTION_CLIP_M), np.full(n, DEFLECTION_CLIP_M),
+                     np.full(n, -VELOCITY_CLIP_MPS), np.full(n, VELOCITY_CLIP_MPS))
+        self._clip = np._core.umath.clip
+        sel = as_index(strut_tendons)
+        self._length = data.ten_length[sel]       # views into MjData: no copies in the hot path
+        self._velocity = data.ten_velocity[sel]
+        self._rest = np.asarray(rest_length, dtype=float)
+        self._terms = [(data.qfrc_passive[as_index(dof)], coef) for dof, coef in
+                       fixed_tendon_terms(model, np.asarray(strut_tendons))]
+        self._unit = [np.all(coef == 1.0) for _, coef in self._terms]
+        self._neg_unit = [np.all(coef == -1.0) for _, coef in self._terms]
+        self._tires = None
+        if unilateral_tires is not None and len(unilateral_tires):
+            t = np.asarray(unilateral_tires)
+            self._tires = (data.ten_length[as_index(t)], model.tendon_lengthspring[t, 0].copy(),
+                           model.tendon_stiffness[t].copy(),
+                           [(data.qfrc_passive[as_index(dof)], coef) for dof, coef in fixed_tendon_terms(model, t)])
+
+    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        x, xdot, (xlo, xhi, vlo, vhi) = self._x, self._xdot, self._lim
+        np.subtract(self._rest, self._length, out=x)
+        self._clip(x, xlo, xhi, out=x)
+        np.negative(self._velocity, out=xdot)
+        self._clip(xdot, vlo, vhi, out=xdot)
+        f = self._kernel(x, xdot)
+        for (qf, coef), unit, neg in zip(self._terms, self._unit, self._neg_unit):
+            if unit:
+                qf += f
+            elif neg:
+                qf -= f
+            else:
+                qf += coef * f
+        if self._tires is not None:
+            length, spring_length, k, terms = self._tires
+            pull = k * np.maximum(length - spring_length, 0.0)   # cancels the spring's pull
+            for qf, coef in terms:
+                qf += coef * pull

@@ -1,0 +1,345 @@
+"""Road elevation profiles x_r(t) in m, as functions of time s for a vehicle at speed v m/s.
+
+Generators (all random ones take a seed; the same seed gives the same road):
+
+* :class:`FilteredWhiteNoiseRoad` - the paper's eq. 18, x_r' = -2 pi f0 v x_r + 2 pi n0 sqrt(Gq v) w(t),
+  discretised exactly as an Ornstein-Uhlenbeck update. **Noise convention**: w(t) is continuous
+  white noise with two-sided PSD ``noise_intensity`` (E[w(t) w(s)] = q delta(t - s)). With
+  q = 1/2 (one-sided PSD 1, the default) the road's PSD equals the ISO 8608 line Gq (n/n0)^-2 above
+  the cut-off; q = 1 (samples of variance 1/dt, as a Simulink "band-limited white noise" block with
+  power 1 gives) doubles it. f0 = 0.011 is a spatial cut-off in cycles/m (DESIGN.md §3).
+  This road has no upper band limit: its elevation *rate* is white, so the RMS dynamic tire load
+  on it keeps growing as the time step shrinks. Quote a DTL from it together with its time step.
+* :class:`HarmonicIsoRoad` - band-limited ISO 8608 road by harmonic superposition over
+  0.011-2.83 cycles/m: smooth, independent of the time step, evaluable at any time.
+* :class:`BumpRoad` - the 1 - cos bump of section 5.2; :class:`SineRoad`; :class:`SampledRoad`
+  (a measured profile from a CSV file with header ``time_s,elevation_m``, linearly interpolated).
+
+ISO 8608 classes A-H are given by name (geometric-mean Gd(n0), n0 = 0.1 cycles/m).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from .params import ParameterError
+
+N0 = 0.1  # reference spatial frequency, cycles/m (ISO 8608)
+ISO8608_CLASSES: dict[str, float] = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}  # Gd(n0), m^3
+ISO_BAND = (0.011, 2.83)  # cycles/m, band of the ISO classification
+PAPER_SPEED = 10.0        # m/s, class-C road (section 5.2)
+PAPER_BUMP_SPEED = 25 / 3.6  # m/s, bump (section 5.2)
+
+
+class Road(Protocol):
+    """Anything with ``elevation(t) -> x_r`` (m, array shaped like ``t`` in s) and a description."""
+
+    def elevation(self, t: np.ndarray) -> np.ndarray: ...
+
+    def describe(self) -> str: ...
+
+
+def _positive(name: str, value: float, hi: float = math.inf) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not (math.isfinite(v) and 0 < v <= hi):
+        raise ParameterError(f"{name} = {value!r} is outside the allowed range (0, {hi:g}]")
+    return v
+
+
+def iso8608_gq(road_class: str) -> float:
+    """Geometric-mean roughness Gd(n0) in m^3 of ISO 8608 class ``A``..``H``."""
+    key = str(road_class).strip().upper()
+    if key not in ISO8608_CLASSES:
+        raise ParameterError(f"road class {road_class!r} is not an ISO 8608 class (one of A-H)")
+    return ISO8608_CLASSES[key]
+
+
+def iso8608_psd(n: np.ndarray, gq: float, w: float = 2.0) -> np.ndarray:
+    """ISO 8608 one-sided displacement PSD Gd(n) = Gq (n/n0)^-w, m^3, at spatial frequencies n cycles/m."""
+    return gq * (np.asarray(n, dtype=float) / N0) ** (-w)
+
+
+@dataclass(frozen=True)
+class FilteredWhiteNoiseRoad:
+    """Paper's eq. 18 sampled every ``dt`` s for ``duration`` s, starting flat (x_r(0) = 0).
+
+    gq m^3, speed m/s, f0 cycles/m, n0 cycles/m, noise_intensity q (see module docstring), seed.
+    ``elevation`` interpolates the samples linearly.
+    """
+
+    gq: float
+    speed: float
+    duration: float
+    dt: float
+    seed: int = 0
+    f0: float = 0.011
+    n0: float = N0
+    noise_intensity: float = 0.5
+    samples: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _positive("road gq (m^3)", self.gq, 1.0)
+        _positive("speed (m/s)", self.speed, 200.0)
+        _positive("road duration (s)", self.duration, 1e6)
+        _positive("road dt (s)", self.dt, 1.0)
+        _positive("f0 (cycles/m)", self.f0, 10.0)
+        _positive("noise_intensity", self.noise_intensity, 10.0)
+        n = int(math.ceil(self.duration / self.dt)) + 2
+        a = 2 * math.pi * self.f0 * self.speed                 # 1/s
+        b = 2 * math.pi * self.n0 * math.sqrt(self.gq * self.speed)
+        phi = math.exp(-a * self.dt)
+        # exact OU transition: variance of the noise integrated over one step
+        sd = b * math.sqrt(self.noise_intensity * (1 - phi**2) / (2 * a))
+        xi = np.random.default_rng(self.seed).standard_normal(n - 1) * sd
+        x = np.empty(n)
+        x[0] = 0.0
+        # x[k+1] = phi x[k] + xi[k]: a linear recurrence, evaluated by scipy's IIR filter in C
+        from scipy.signal import lfilter
+        x[1:] = lfilter([1.0], [1.0, -phi], xi)
+        object.__setattr__(self, "samples", x)
+
+    @property
+    def stationary_std(self) -> float:
+        """Standard deviation of the stationary road elevation, m: b sqrt(q / 2a)."""
+        a = 2 * math.pi * self.f0 * self.speed
+        b = 2 * math.pi * self.n0 * math.sqrt(self.gq * self.speed)
+        return b * math.sqrt(self.noise_intensity / (2 * a))
+
+    def elevation(self, t: np.ndarray) -> np.ndarray:
+        """x_r at times t s (linear interpolation of the samples), m."""
+        grid = np.arange(self.samples.size) * self.dt
+        return np.interp(np.asarray(t, dtype=float), grid, self.samples)
+
+    def describe(self) -> str:
+        return (f"filtered white noise (eq. 18), Gq = {self.gq:.3g} m^3, v = {self.speed:g} m/s, "
+                f"noise intensity {self.noise_intensity:g}, dt = {self.dt:g} s, seed {self.seed}")
+
+
+@dataclass(frozen=True)
+class HarmonicIsoRoad:
+    """Band-limited ISO 8608 road by harmonic superposition.
+
+    x(s) = sum_i sqrt(2 Gd(n_i) dn) cos(2 pi n_i s + phi_i) over ``n_waves`` spatial frequencies
+    spread uniformly (with a random jitter inside each bin) over [n_min, n_max] cycles/m; the phases
+    are uniform. gq m^3, speed m/s, seed.
+    """
+
+    gq: float
+    speed: float
+    seed: int = 0
+    n_min: float = ISO_BAND[0]
+    n_max: float = ISO_BAND[1]
+    n_waves: int = 400
+    waviness: float = 2.0
+    freqs: np.ndarray = field(init=False, repr=False, compare=False)
+    amps: np.ndarray = field(init=False, repr=False, compare=False)
+    phases: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _positive("road gq (m^3)", self.gq, 1.0)
+        _positive("speed (m/s)", self.speed, 200.0)
+        if not (0 < self.n_min < self.n_max):
+            raise ParameterError(f"road band must satisfy 0 < n_min < n_max, got {self.n_min!r}, {self.n_max!r}")
+        if int(self.n_waves) < 1:
+            raise ParameterError(f"n_waves = {self.n_waves!r} must be >= 1")
+        rng = np.random.default_rng(self.seed)
+        edges = np.linspace(self.n_min, self.n_max, int(self.n_waves) + 1)
+        dn = np.diff(edges)
+        n = edges[:-1] + dn * rng.random(dn.size)
+        object.__setattr__(self, "freqs", n)
+        object.__setattr__(self, "amps", np.sqrt(2 * iso8608_psd(n, self.gq, self.waviness) * dn))
+        object.__setattr__(self, "phases", rng.uniform(0, 2 * np.pi, dn.size))
+
+    def profile(self, s: np.ndarray) -> np.ndarray:
+        """Elevation m at distances s m."""
+        s = np.asarray(s, dtype=float)
+        out = np.zeros(s.shape)
+        for chunk in np.array_split(np.arange(self.freqs.size), max(1, self.freqs.size // 64)):
+            arg = 2 * np.pi * np.multiply.outer(s, self.freqs[chunk]) + self.phases[chunk]
+            out += np.cos(arg) @ self.amps[chunk]
+        return out
+
+    def elevation(self, t: np.ndarray) -> np.ndarray:
+        """x_r at times t s, m."""
+        return self.profile(self.speed * np.asarray(t, dtype=float))
+
+    def describe(self) -> str:
+        return (f"ISO 8608 harmonic superposition, Gq = {self.gq:.3g} m^3, {self.n_min:g}-{self.n_max:g} "
+                f"cycles/m, {self.n_waves} waves, v = {self.speed:g} m/s, seed {self.seed}")
+
+
+@dataclass(frozen=True)
+class BumpRoad:
+    """Section 5.2 bump: x_r = A/2 (1 - cos(2 pi v (t - t0) / l)) for 0 <= t - t0 <= l/v, else 0.
+
+    height A m, length l m, speed v m/s, start_time t0 s.
+    """
+
+    height: float = 0.1
+    length: float = 5.0
+    speed: float = PAPER_BUMP_SPEED
+    start_time: float = 0.0
+
+    def __post_init__(self) -> None:
+        _positive("bump height (m)", self.height, 10.0)
+        _positive("bump length (m)", self.length, 1e4)
+        _positive("speed (m/s)", self.speed, 200.0)
+        if not (math.isfinite(self.start_time) and self.start_time >= 0):
+            raise ParameterError(f"bump start_time = {self.start_time!r} must be >= 0 s")
+
+    def elevation(self, t: np.ndarray) -> np.ndarray:
+        tau = np.asarray(t, dtype=float) - self.start_time
+        on = (tau >= 0) & (tau <= self.length / self.speed)
+        return np.where(on, self.height / 2 * (1 - np.cos(2 * np.pi * self.speed * tau / self.length)), 0.0)
+
+    def describe(self) -> str:
+        return (f"bump A = {self.height:g} m, l = {self.length:g} m, v = {self.speed:g} m/s, "
+                f"starting at t = {self.start_time:g} s")
+
+
+@dataclass(frozen=True)
+class SineRoad:
+    """x_r = amplitude sin(2 pi frequency t); amplitude m (>= 0), frequency Hz (> 0)."""
+
+    amplitude: float
+    frequency: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.amplitude) and 0 <= self.amplitude <= 10):
+            raise ParameterError(f"sine amplitude = {self.amplitude!r} m is outside the allowed range [0, 10]")
+        _positive("sine frequency (Hz)", self.frequency, 1000.0)
+
+    def elevation(self, t: np.ndarray) -> np.ndarray:
+        return self.amplitude * np.sin(2 * np.pi * self.frequency * np.asarray(t, dtype=float))
+
+    def describe(self) -> str:
+        return f"sine, amplitude {self.amplitude:g} m, {self.frequency:g} Hz"
+
+
+@dataclass(frozen=True)
+class SampledRoad:
+    """A measured profile: strictly increasing times s and elevations m, linearly interpolated.
+
+    Outside the sampled span the rollout refuses to run (see :func:`check_covers`).
+    """
+
+    time: np.ndarray
+    values: np.ndarray
+    source: str = "samples"
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.time, dtype=float)
+        z = np.asarray(self.values, dtype=float)
+        if t.ndim != 1 or t.shape != z.shape or t.size < 2:
+            raise ParameterError(f"{self.source}: need at least two (time_s, elevation_m) rows")
+        if not np.all(np.isfinite(t)):
+            raise ParameterError(f"{self.source}: time_s contains NaN or inf")
+        if not np.all(np.isfinite(z)):
+            raise ParameterError(f"{self.source}: elevation_m contains NaN or inf")
+        bad = np.nonzero(np.diff(t) <= 0)[0]
+        if bad.size:
+            raise ParameterError(f"{self.source}: time_s must be strictly increasing (row {bad[0] + 3} "
+                                 f"has {t[bad[0] + 1]!r} after {t[bad[0]]!r})")
+        object.__setattr__(self, "time", t)
+        object.__setattr__(self, "values", z)
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> "SampledRoad":
+        """Read a CSV with header ``time_s,elevation_m`` (extra columns ignored)."""
+        p = Path(path)
+        if not p.is_file():
+            raise ParameterError(f"road file {str(p)!r} does not exist")
+        with p.open(newline="") as fh:
+            reader = csv.reader(fh)
+            try:
+                header = [h.strip() for h in next(reader)]
+            except StopIteration:
+                raise ParameterError(f"road file {str(p)!r} is empty") from None
+            missing = [c for c in ("time_s", "elevation_m") if c not in header]
+            if missing:
+                raise ParameterError(f"road file {str(p)!r} lacks column(s) {', '.join(missing)} "
+                                     f"(header must be time_s,elevation_m)")
+            it, iz = header.index("time_s"), header.index("elevation_m")
+            t, z = [], []
+            for row_no, row in enumerate(reader, start=2):
+                if not row or all(not c.strip() for c in row):
+                    continue
+                try:
+                    t.append(float(row[it]))
+                    z.append(float(row[iz]))
+                except (ValueError, IndexError):
+                    raise ParameterError(f"road file {str(p)!r} row {row_no}: non-numeric or missing cell "
+                                         f"in time_s/elevation_m: {row!r}") from None
+        return cls(np.array(t), np.array(z), source=f"road file {str(p)!r}")
+
+    def elevation(self, t: np.ndarray) -> np.ndarray:
+        return np.interp(np.asarray(t, dtype=float), self.time, self.values)
+
+    def describe(self) -> str:
+        return f"{self.source}, {self.time.size} samples over {self.time[0]:g}-{self.time[-1]:g} s"
+
+
+def check_covers(road: Road, t_end: float) -> None:
+    """Raise if a sampled road does not cover [0, t_end] s (a profile shorter than the drive)."""
+    if isinstance(road, SampledRoad):
+        if road.time[0] > 0 or road.time[-1] < t_end:
+            raise ParameterError(f"{road.source} covers {road.time[0]:g}-{road.time[-1]:g} s but the run "
+                                 f"needs 0-{t_end:g} s (shorten --duration or extend the profile)")
+    if isinstance(road, FilteredWhiteNoiseRoad):
+        if road.duration + road.dt < t_end:
+            raise ParameterError(f"road duration {road.duration:g} s is shorter than the run ({t_end:g} s)")
+
+
+def parse_road(spec: str, *, speed: float | None, duration: float, dt: float, seed: int,
+               generator: str = "white-noise", noise_intensity: float = 0.5,
+               gq: float | None = None, bump_start: float = 0.0) -> Road:
+    """Build a road from a CLI spec: ``iso8608:CLASS``, ``bump[:HEIGHT_M,LENGTH_M]``,
+    ``sine:AMP_M,FREQ_HZ`` or ``file:PATH.csv``.
+
+    ``speed`` m/s defaults to 10 m/s (ISO roads) or 25 km/h (bump); ``generator`` picks the ISO
+    generator (``white-noise`` = eq. 18, or ``harmonic``); ``gq`` m^3 overrides the class value.
+    """
+    kind, _, arg = str(spec).partition(":")
+    kind = kind.strip().lower()
+    if kind == "iso8608":
+        g = iso8608_gq(arg) if gq is None else _positive("gq (m^3)", gq, 1.0)
+        v = PAPER_SPEED if speed is None else speed
+        if generator == "white-noise":
+            return FilteredWhiteNoiseRoad(gq=g, speed=v, duration=duration, dt=dt, seed=seed,
+                                          noise_intensity=noise_intensity)
+        if generator == "harmonic":
+            return HarmonicIsoRoad(gq=g, speed=v, seed=seed)
+        raise ParameterError(f"road generator {generator!r} is not one of white-noise, harmonic")
+    if kind == "bump":
+        v = PAPER_BUMP_SPEED if speed is None else speed
+        if arg:
+            h, l = _two_numbers(spec, arg)
+            return BumpRoad(height=h, length=l, speed=v, start_time=bump_start)
+        return BumpRoad(speed=v, start_time=bump_start)
+    if kind == "sine":
+        a, f = _two_numbers(spec, arg)
+        return SineRoad(amplitude=a, frequency=f)
+    if kind == "file":
+        if not arg:
+            raise ParameterError("road 'file:' needs a path, e.g. file:profile.csv")
+        return SampledRoad.from_csv(arg)
+    raise ParameterError(f"road {spec!r} is not one of iso8608:CLASS, bump, sine:AMP_M,FREQ_HZ, file:PATH.csv")
+
+
+def _two_numbers(spec: str, arg: str) -> tuple[float, float]:
+    parts = arg.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ParameterError(f"road {spec!r}: expected two numbers separated by a comma") from None

@@ -1,0 +1,338 @@
+"""Batched headless rollouts: N candidate struts on one road in one MuJoCo model.
+
+One model holds N attached copies of the quarter vehicle on its actuated plate
+(:func:`hps_mujoco.model.build_plate_batch`); one vectorised passive callback adds all N strut
+forces per step. Every copy sees the same road. The state is recorded in chunks and reduced to
+metrics as it goes, so memory stays bounded unless full traces are requested.
+
+Timing: the sample k of every signal is at t_k = k dt: the state before step k, the sensors MuJoCo
+evaluated from it (also for RK4, whose final ``qacc`` is not the acceleration at t_k), and the
+road under it. Metrics cover t_k >= settle. Sprung mass acceleration comes from an accelerometer
+site on the body (reading minus g).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Callable, Sequence
+
+import mujoco
+import numpy as np
+
+from .metrics import METRIC_KEYS, RunningStats, count_entries
+from .model import PlateBatchLayout, as_index, build_plate_batch, check_integrator, check_timestep
+from .params import ParameterError, QuarterVehicleParams, StrutParams
+from .passive import StrutHandler, passive_forces
+from .roads import Road, check_covers
+from .strut import StrutCoefficients, gas_limit_exceeded, strut_force_parts
+
+# A candidate whose deflection or deflection rate passes these is declared unstable (diverged).
+UNSTABLE_DEFLECTION_M = 0.5
+UNSTABLE_VELOCITY_MPS = 10.0
+MAX_STEPS = 50_000_000
+
+
+@dataclass(frozen=True)
+class RolloutSettings:
+    """Time settings: duration s (total simulated), settle s (start of the metrics window),
+    dt s (time step), integrator (``euler``, ``implicitfast`` or ``rk4``), chunk_steps (steps
+    reduced at a time; affects memory only)."""
+
+    duration: float = 22.0
+    settle: float = 2.0
+    dt: float = 1e-3
+    integrator: str = "rk4"
+    chunk_steps: int = 4096
+
+    def __post_init__(self) -> None:
+        check_timestep(self.dt)
+        check_integrator(self.integrator)
+        for name in ("duration", "settle"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise ParameterError(f"{name} = {v!r} s must be a finite number >= 0")
+        if self.duration <= 0:
+            raise ParameterError(f"duration = {self.duration!r} s must be > 0")
+        if self.duration <= self.settle:
+            raise ParameterError(f"duration = {self.duration!r} s must be longer than settle = {self.settle!r} s")
+        if self.duration - self.settle < 2 * self.dt:
+            raise ParameterError("the metrics window (duration - settle) must hold at least two time steps")
+        if self.n_steps > MAX_STEPS:
+            raise ParameterError(f"duration / dt = {self.n_steps} steps exceeds the limit {MAX_STEPS}")
+        if int(self.chunk_steps) < 1:
+            raise ParameterError(f"chunk_steps = {self.chunk_steps!r} must be >= 1")
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps (and of samples): round(duration / dt)."""
+        return int(round(self.duration / self.dt))
+
+    @property
+    def settle_step(self) -> int:
+        """Index of the first sample in the metrics window."""
+        return int(math.ceil(self.settle / self.dt - 1e-9))
+
+
+@dataclass(frozen=True)
+class Traces:
+    """Time histories, SI units: ``time`` (T,) s; ``road`` (T,) m; all others (T, n)."""
+
+    time: np.ndarray
+    road: np.ndarray
+    sprung_position: np.ndarray
+    unsprung_position: np.ndarray
+    sprung_velocity: np.ndarray
+    unsprung_velocity: np.ndarray
+    sprung_acceleration: np.ndarray
+    dynamic_tire_load: np.ndarray
+    tire_force: np.ndarray
+    suspension_rattle_space: np.ndarray
+    strut_deflection: np.ndarray
+    strut_velocity: np.ndarray
+    strut_force: np.ndarray
+    gas_force: np.ndarray
+    damping_force: np.ndarray
+    end_stop_force: np.ndarray
+    gas_pressure: np.ndarray
+    valve_open: np.ndarray
+
+    def columns(self, candidate: int) -> dict[str, np.ndarray]:
+        """Name -> (T,) array for one candidate (for CSV/NPZ writers and plots)."""
+        out: dict[str, np.ndarray] = {"time_s": self.time, "road_m": self.road}
+        for name, unit in TRACE_UNITS.items():
+            out[f"{name}_{unit}"] = getattr(self, name)[:, candidate]
+        return out
+
+
+TRACE_UNITS = {
+    "sprung_position": "m", "unsprung_position": "m", "sprung_velocity": "mps",
+    "unsprung_velocity": "mps", "sprung_acceleration": "mps2", "dynamic_tire_load": "n",
+    "tire_force": "n", "suspension_rattle_space": "m", "strut_deflection": "m",
+    "strut_velocity": "mps", "strut_force": "n", "gas_force": "n", "damping_force": "n",
+    "end_stop_force": "n", "gas_pressure": "pa", "valve_open": "bool",
+}
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Per-candidate results of a batched rollout; every array has shape (n,).
+
+    ``metrics`` maps each of METRIC_KEYS (SI: m/s^2, N, m) to an array, NaN where the candidate is
+    unstable (check ``stable``; writers turn those into null). ``end_stop_hits`` / ``gas_limit_hits``
+    count entries into the stop region / the gas model's singular region over the whole run;
+    ``max_compression`` / ``max_extension`` m are the extreme strut travels from equilibrium;
+    ``contact_loss_fraction`` / ``lift_off_events`` describe tire lift-off (zero for a bilateral tire).
+    """
+
+    metrics: dict[str, np.ndarray]
+    stable: np.ndarray
+    end_stop_hits: np.ndarray
+    gas_limit_hits: np.ndarray
+    max_compression: np.ndarray
+    max_extension: np.ndarray
+    contact_loss_fraction: np.ndarray
+    lift_off_events: np.ndarray
+    settings: RolloutSettings
+    traces: Traces | None = None
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return int(self.stable.shape[0])
+
+    @property
+    def clean(self) -> np.ndarray:
+        """Stable and never hit an end stop or the gas limit, (n,) bool."""
+        return self.stable & (self.end_stop_hits == 0) & (self.gas_limit_hits == 0)
+
+    def candidate(self, i: int) -> dict:
+        """JSON-ready metrics of candidate i (None for values of an unstable candidate)."""
+        ok = bool(self.stable[i])
+        d: dict = {k: (float(self.metrics[k][i]) if ok else None) for k in METRIC_KEYS}
+        d.update(end_stop_hits=int(self.end_stop_hits[i]), stable=ok,
+                 gas_limit_hits=int(self.gas_limit_hits[i]),
+                 max_compression=float(self.max_compression[i]) if ok else None,
+                 max_extension=float(self.max_extension[i]) if ok else None,
+                 contact_loss_fraction=float(self.contact_loss_fraction[i]),
+                 lift_off_events=int(self.lift_off_events[i]))
+        return d
+
+
+@lru_cache(maxsize=8)
+def _cached_batch(vehicles: tuple[QuarterVehicleParams, ...], dt: float, integrator: str
+                  ) -> tuple[mujoco.MjModel, PlateBatchLayout]:
+    # The strut designs are not part of the model, so one compiled model serves every call with
+    # the same vehicles and time settings (an optimiser calls with the same batch size each time).
+    return build_plate_batch(list(vehicles), dt=dt, integrator=integrator)
+
+
+def _as_vehicles(vehicle: QuarterVehicleParams | Sequence[QuarterVehicleParams], n: int) -> tuple[QuarterVehicleParams, ...]:
+    if isinstance(vehicle, QuarterVehicleParams):
+        return (vehicle,) * n
+    v = tuple(vehicle)
+    if len(v) != n:
+        raise ParameterError(f"{len(v)} vehicles given for {n} struts")
+    return v
+
+
+def simulate_batch(struts: Sequence[StrutParams], road: Road,
+                   vehicle: QuarterVehicleParams | Sequence[QuarterVehicleParams] = QuarterVehicleParams(),
+                   settings: RolloutSettings = RolloutSettings(), *, traces: bool = False,
+                   progress: Callable[[float], None] | None = None,
+                   strut_callback: bool = True) -> BatchResult:
+    """Simulate ``len(struts)`` candidates on ``road``, all in one MuJoCo model.
+
+    struts: one StrutParams per candidate; vehicle: one for all or one per candidate; settings:
+    time settings; traces: also return full time histories; progress: called with the completed
+    fraction after every chunk; strut_callback=False leaves the strut force out (benchmark floor).
+    Returns a :class:`BatchResult`. A candidate that diverges is flagged unstable and frozen at
+    equilibrium; the others keep their results.
+    """
+    n = len(struts)
+    if n == 0:
+        raise ParameterError("no candidates to simulate (need at least one strut design)")
+    vehicles = _as_vehicles(vehicle, n)
+    s = settings
+    n_steps = s.n_steps
+    check_covers(road, n_steps * s.dt)
+    model, lay = _cached_batch(vehicles, s.dt, s.integrator)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    rest = data.ten_length[lay.strut_tendon].copy()         # strut length at static equilibrium
+    coeffs = StrutCoefficients.from_params(list(struts), [v.static_strut_load for v in vehicles])
+
+    road_z = np.asarray(road.elevation(np.arange(n_steps + 1) * s.dt), dtype=float)
+    if road_z.shape != (n_steps + 1,) or not np.all(np.isfinite(road_z)):
+        raise ParameterError(f"road {road.describe()} gave non-finite elevations")
+    road_rate = np.diff(road_z) / s.dt
+
+    unilateral = np.array([v.tire_unilateral for v in vehicles])
+    handler = StrutHandler(model, data, lay.strut_tendon, rest, coeffs,
+                           unilateral_tires=lay.tire_tendon[unilateral])
+    road_q = data.qpos[as_index(lay.road_qpos)]
+    road_v = data.qvel[as_index(lay.road_dof)]
+
+    chunk = max(1, min(int(s.chunk_steps), n_steps))
+    buf_q = np.empty((chunk, model.nq))
+    buf_v = np.empty((chunk, model.nv))
+    buf_a = np.empty((chunk, model.nsensordata))
+    qpos, qvel, sensordata = data.qpos, data.qvel, data.sensordata
+    gravity = vehicles[0].gravity
+    step = mujoco.mj_step
+
+    stats = {k: RunningStats(n) for k in ("sma", "dtl", "srs")}
+    stable = np.ones(n, dtype=bool)
+    stop_hits = np.zeros(n, dtype=int)
+    gas_hits = np.zeros(n, dtype=int)
+    lift_offs = np.zeros(n, dtype=int)
+    no_contact = np.zeros(n, dtype=int)
+    in_stop = np.zeros(n, dtype=bool)
+    in_gas = np.zeros(n, dtype=bool)
+    airborne = np.zeros(n, dtype=bool)
+    max_comp = np.full(n, -np.inf)
+    max_ext = np.full(n, -np.inf)
+    kept: list[dict[str, np.ndarray]] = []
+    static_tire = lay.tire_stiffness * lay.tire_spring_length
+    settle_step = s.settle_step
+
+    def reduce(k0: int, rows: int) -> None:
+        nonlocal in_stop, in_gas, airborne
+        q, v, a = buf_q[:rows], buf_v[:rows], buf_a[:rows]
+        xs, xu, xr = q[:, lay.sprung_qpos], q[:, lay.unsprung_qpos], q[:, lay.road_qpos]
+        vs, vu = v[:, lay.sprung_dof], v[:, lay.unsprung_dof]
+        sma = a[:, lay.accelerometer_z] - gravity    # accelerometer reads proper acceleration
+        srs = xs - xu
+        x = rest - srs                               # compression
+        xdot = vu - vs
+        tire = lay.tire_stiffness * (lay.tire_spring_length - (xu - xr))
+        tire = np.where(unilateral, np.maximum(tire, 0.0), tire)
+        dtl = tire - static_tire
+        diverged = ~np.all(np.isfinite(q[:, :]) , axis=0)[lay.sprung_qpos] | ~(
+            np.all(np.abs(x) < UNSTABLE_DEFLECTION_M, axis=0) & np.all(np.abs(xdot) < UNSTABLE_VELOCITY_MPS, axis=0)
+            & np.all(np.isfinite(sma), axis=0))
+        newly = diverged & stable
+        if newly.any():
+            stable[newly] = False
+            # freeze the diverged copies at equilibrium so they stay bounded for the rest of the run
+            qpos[lay.sprung_qpos[newly]] = 0.0
+            qpos[lay.unsprung_qpos[newly]] = 0.0
+            qvel[lay.sprung_dof[newly]] = 0.0
+            qvel[lay.unsprung_dof[newly]] = 0.0
+        stop = (x > coeffs.x_comp) | (x < -coeffs.x_ext)
+        c, in_stop = count_entries(stop, in_stop)
+        stop_hits[:] += c
+        c, in_gas = count_entries(gas_limit_exceeded(x, coeffs), in_gas)
+        gas_hits[:] += c
+        air = unilateral & (tire <= 0.0)
+        c, airborne = count_entries(air, airborne)
+        lift_offs[:] += c
+        np.maximum(max_comp, x.max(axis=0), out=max_comp)
+        np.maximum(max_ext, (-x).max(axis=0), out=max_ext)
+        w0 = max(0, settle_step - k0)
+        if w0 < rows:
+            stats["sma"].update(sma[w0:])
+            stats["dtl"].update(dtl[w0:])
+            stats["srs"].update(srs[w0:])
+            no_contact[:] += air[w0:].sum(axis=0)
+        if traces:
+            kept.append(dict(road=xr[:, 0].copy(), xs=xs.copy(), xu=xu.copy(), vs=vs.copy(), vu=vu.copy(),
+                             sma=sma.copy(), dtl=dtl, tire=tire, srs=srs, x=x, xdot=xdot))
+
+    cb = passive_forces(data, handler) if strut_callback else _null_context()
+    with cb:
+        j = 0
+        k0 = 0
+        for k in range(n_steps):
+            road_q[:] = road_z[k]
+            road_v[:] = road_rate[k]
+            buf_q[j] = qpos
+            buf_v[j] = qvel
+            step(model, data)
+            buf_a[j] = sensordata     # sensors are evaluated at t_k, before the integration
+            j += 1
+            if j == chunk or k == n_steps - 1:
+                reduce(k0, j)
+                k0 += j
+                j = 0
+                if progress is not None:
+                    progress((k + 1) / n_steps)
+    if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number or data.warning[mujoco.mjtWarning.mjWARN_BADQPOS].number \
+            or data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number:
+        raise RuntimeError("MuJoCo reset the simulation after a non-finite state; results are invalid")
+
+    metrics = {
+        "rms_sma": stats["sma"].rms, "rms_dtl": stats["dtl"].rms, "rms_srs": stats["srs"].rms,
+        "pkpk_sma": stats["sma"].pkpk, "pkpk_dtl": stats["dtl"].pkpk, "pkpk_srs": stats["srs"].pkpk,
+        "peak_abs_srs": stats["srs"].peak_abs,
+    }
+    metrics = {k: np.where(stable, v, np.nan) for k, v in metrics.items()}
+    window = max(stats["sma"].count, 1)
+    tr = _assemble_traces(kept, s, coeffs) if traces else None
+    return BatchResult(metrics=metrics, stable=stable, end_stop_hits=stop_hits, gas_limit_hits=gas_hits,
+                       max_compression=max_comp, max_extension=max_ext,
+                       contact_loss_fraction=no_contact / window, lift_off_events=lift_offs,
+                       settings=s, traces=tr,
+                       info={"road": road.describe(), "n_steps": n_steps, "n_candidates": n})
+
+
+class _null_context:
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+def _assemble_traces(kept: list[dict[str, np.ndarray]], s: RolloutSettings, coeffs: StrutCoefficients) -> Traces:
+    cat = {k: np.concatenate([c[k] for c in kept]) for k in kept[0]}
+    parts = strut_force_parts(cat["x"], cat["xdot"], coeffs)
+    return Traces(time=np.arange(cat["road"].shape[0]) * s.dt, road=cat["road"],
+                  sprung_position=cat["xs"], unsprung_position=cat["xu"], sprung_velocity=cat["vs"],
+                  unsprung_velocity=cat["vu"], sprung_acceleration=cat["sma"],
+                  dynamic_tire_load=cat["dtl"], tire_force=cat["tire"],
+                  suspension_rattle_space=cat["srs"], strut_deflection=cat["x"],
+                  strut_velocity=cat["xdot"], strut_force=parts["total"], gas_force=parts["gas"],
+                  damping_force=parts["damping"], end_stop_force=parts["end_stop"],
+                  gas_pressure=parts["pressure"], valve_open=parts["valve_open"])

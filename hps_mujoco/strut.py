@@ -1,0 +1,206 @@
+"""Hydro-pneumatic strut force (eqs. 9-16), plain NumPy, vectorised over struts.
+
+Sign conventions (DESIGN.md §2): the deflection ``x`` is compression in m, positive when the strut
+shortens, measured from static equilibrium; ``xdot`` > 0 is the compression stroke. The returned
+force is the *extension* force in N: positive pushes the sprung mass up and the unsprung mass down.
+
+This module imports no MuJoCo. The same :func:`strut_force` is used by the MuJoCo passive callback,
+by the force-characteristic plots and by the tests. All inputs are arrays of shape ``(n,)`` (one
+entry per strut) or broadcastable to it; outputs have the broadcast shape.
+
+Guarantees: for finite inputs the force is finite. The gas force ``ms g (V0/(V0 - A2 x))^r`` is
+singular at ``x = A1 h0 / A2``; beyond ``gas_limit_fraction`` of that compression it is continued
+linearly with its tangent (C1), and the crossing is reported by :func:`gas_limit_exceeded`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .params import StrutParams
+
+
+@dataclass(frozen=True)
+class StrutCoefficients:
+    """Per-strut constants precomputed from :class:`StrutParams`, each an array of shape (n,).
+
+    k_comp, k_reb: damping coefficients N s^2/m^2 of eq. 9 in compression (valve open) and rebound;
+    static_load: gas force at equilibrium N; v0: gas volume m^3; a2: rod area m^2; r: polytropic
+    exponent; x_gas_lim: compression m where the gas force goes linear; f_gas_lim: gas force N there;
+    k_gas_lim: its slope N/m; x_comp, x_ext: travel m to the bump / rebound stop (inf when stops are
+    off); k_stop: stop stiffness N/m; isothermal: True when every r == 1 (fast path).
+    """
+
+    k_comp: np.ndarray
+    k_reb: np.ndarray
+    static_load: np.ndarray
+    v0: np.ndarray
+    a2: np.ndarray
+    r: np.ndarray
+    x_gas_lim: np.ndarray
+    f_gas_lim: np.ndarray
+    k_gas_lim: np.ndarray
+    x_comp: np.ndarray
+    x_ext: np.ndarray
+    k_stop: np.ndarray
+    isothermal: bool
+
+    @property
+    def n(self) -> int:
+        """Number of struts."""
+        return int(self.k_comp.shape[0])
+
+    @classmethod
+    def from_params(cls, struts: Sequence[StrutParams], static_load: float | Sequence[float]) -> "StrutCoefficients":
+        """Build coefficients for ``len(struts)`` struts; ``static_load`` N is ms g per strut (scalar or (n,))."""
+        if len(struts) == 0:
+            raise ValueError("at least one strut is required")
+        load = np.broadcast_to(np.asarray(static_load, dtype=float), (len(struts),)).copy()
+        if not np.all(np.isfinite(load)) or np.any(load <= 0):
+            raise ValueError(f"static_load must be positive and finite (N), got {static_load!r}")
+        a1 = np.array([s.piston_area for s in struts])
+        a2 = np.array([s.rod_area for s in struts])
+        da = a1 - a2
+        rho = np.array([s.rho for s in struts])
+        n = np.array([s.n_orifices for s in struts])
+        cs_as = np.array([s.cs * np.pi * s.orifice_diameter**2 / 4 for s in struts])   # eq. 17
+        cd_ad = np.array([s.cd * np.pi * s.valve_diameter**2 / 4 for s in struts])     # eq. 18
+        k_comp = rho * da**3 / (2 * n**2 * (cs_as + cd_ad) ** 2)                       # eq. 9, H = 1
+        k_reb = rho * da**3 / (2 * n**2 * cs_as**2)                                     # eq. 9, H = 0
+        v0 = a1 * np.array([s.gas_height for s in struts])
+        r = np.array([s.polytropic_exponent for s in struts])
+        frac = np.array([s.gas_limit_fraction for s in struts])
+        x_gas_lim = frac * v0 / a2
+        ratio_lim = 1.0 / (1.0 - frac)                                                  # V0 / V at the limit
+        f_gas_lim = load * ratio_lim**r
+        k_gas_lim = load * r * ratio_lim ** (r + 1) * a2 / v0                           # dFk/dx at the limit
+        stops = np.array([s.end_stops for s in struts])
+        x_comp = np.where(stops, [s.compression_travel for s in struts], np.inf)
+        x_ext = np.where(stops, [s.extension_travel for s in struts], np.inf)
+        k_stop = np.where(stops, [s.stop_stiffness for s in struts], 0.0)
+        return cls(k_comp=k_comp, k_reb=k_reb, static_load=load, v0=v0, a2=a2, r=r,
+                   x_gas_lim=x_gas_lim, f_gas_lim=f_gas_lim, k_gas_lim=k_gas_lim,
+                   x_comp=x_comp, x_ext=x_ext, k_stop=k_stop, isothermal=bool(np.all(r == 1.0)))
+
+
+def valve_open(xdot: np.ndarray) -> np.ndarray:
+    """Check-valve state: True in compression (xdot >= 0, eq. 5), bool array like ``xdot``."""
+    return np.asarray(xdot) >= 0
+
+
+def damping_force(xdot: np.ndarray, c: StrutCoefficients) -> np.ndarray:
+    """Damping force Fc N (eq. 9): k xdot |xdot| with k = k_comp in compression, k_reb in rebound."""
+    xdot = np.asarray(xdot, dtype=float)
+    k = np.where(xdot >= 0, c.k_comp, c.k_reb)
+    return k * xdot * np.abs(xdot)
+
+
+def gas_force(x: np.ndarray, c: StrutCoefficients) -> np.ndarray:
+    """Gas spring force Fk N (eq. 15), finite everywhere (linear beyond ``x_gas_lim``)."""
+    x = np.asarray(x, dtype=float)
+    xc = np.minimum(x, c.x_gas_lim)
+    ratio = c.v0 / (c.v0 - c.a2 * xc)
+    fk = c.static_load * ratio if c.isothermal else c.static_load * ratio**c.r
+    return fk + c.k_gas_lim * (x - xc)
+
+
+def gas_pressure(x: np.ndarray, c: StrutCoefficients) -> np.ndarray:
+    """Gas pressure Pb Pa (eq. 11): Fk / A2."""
+    return gas_force(x, c) / c.a2
+
+
+def end_stop_force(x: np.ndarray, c: StrutCoefficients) -> np.ndarray:
+    """Elastic end-stop force N: k_stop times the travel beyond the bump (+) or rebound (-) stop."""
+    x = np.asarray(x, dtype=float)
+    return c.k_stop * (x - np.clip(x, -c.x_ext, c.x_comp))
+
+
+def gas_limit_exceeded(x: np.ndarray, c: StrutCoefficients) -> np.ndarray:
+    """True where the compression is past the gas model's validity limit (near V = 0)."""
+    return np.asarray(x) > c.x_gas_lim
+
+
+def strut_force(x: np.ndarray, xdot: np.ndarray, c: StrutCoefficients) -> np.ndarray:
+    """Total extension force F = Fc + Fk (+ end stops) N (eq. 16), shape of ``x``.
+
+    This is the hot path of every rollout: it is written with few array operations.
+    """
+    xdot = np.asarray(xdot, dtype=float)
+    x = np.asarray(x, dtype=float)
+    f = np.where(xdot >= 0, c.k_comp, c.k_reb)
+    f *= xdot
+    f *= np.abs(xdot)
+    xc = np.minimum(x, c.x_gas_lim)
+    ratio = c.v0 / (c.v0 - c.a2 * xc)
+    if c.isothermal:
+        f += c.static_load * ratio
+    else:
+        f += c.static_load * ratio**c.r
+    f += c.k_gas_lim * (x - xc)
+    f += c.k_stop * (x - np.clip(x, -c.x_ext, c.x_comp))
+    return f
+
+
+class StrutForceKernel:
+    """In-place evaluation of :func:`strut_force` for the per-step hot path.
+
+    Holds preallocated work arrays of shape (n,), so a call allocates nothing; NumPy's per-call
+    overhead dominates at the batch sizes used here, so the number of array operations is kept
+    small (about 18). ``kernel(x, xdot)`` returns a buffer that the next call overwrites.
+    """
+
+    def __init__(self, c: StrutCoefficients) -> None:
+        self.c = c
+        n = c.n
+        self._f = np.empty(n)
+        self._t = np.empty(n)
+        self._u = np.empty(n)
+        self._k = np.empty(n)
+        self._open = np.empty(n, dtype=bool)
+        self._zero = np.zeros(n)
+        self._load_v0 = c.static_load * c.v0
+        self._neg_ext = -c.x_ext
+        self._clip = np._core.umath.clip   # the ufunc: np.clip's wrapper costs ~2 us per call
+
+    def __call__(self, x: np.ndarray, xdot: np.ndarray) -> np.ndarray:
+        c, f, t, u, k = self.c, self._f, self._t, self._u, self._k
+        # damping (eq. 9): k xdot |xdot|, k by valve state
+        np.greater_equal(xdot, self._zero, out=self._open)
+        np.copyto(k, c.k_reb)
+        np.copyto(k, c.k_comp, where=self._open)
+        np.abs(xdot, out=t)
+        np.multiply(t, xdot, out=t)
+        np.multiply(t, k, out=f)
+        # gas spring (eq. 15) up to its limit, then linear
+        np.minimum(x, c.x_gas_lim, out=u)
+        np.multiply(u, c.a2, out=t)
+        np.subtract(c.v0, t, out=t)
+        if c.isothermal:
+            np.divide(self._load_v0, t, out=t)
+        else:
+            np.divide(c.v0, t, out=t)
+            np.power(t, c.r, out=t)
+            np.multiply(t, c.static_load, out=t)
+        np.add(f, t, out=f)
+        np.subtract(x, u, out=u)
+        np.multiply(u, c.k_gas_lim, out=u)
+        np.add(f, u, out=f)
+        # end stops
+        self._clip(x, self._neg_ext, c.x_comp, out=t)
+        np.subtract(x, t, out=t)
+        np.multiply(t, c.k_stop, out=t)
+        np.add(f, t, out=f)
+        return f
+
+
+def strut_force_parts(x: np.ndarray, xdot: np.ndarray, c: StrutCoefficients) -> dict[str, np.ndarray]:
+    """All parts of the strut force for plots and traces: keys ``damping, gas, end_stop, total`` N,
+    ``pressure`` Pa and ``valve_open`` bool, each shaped like ``x``."""
+    fc = damping_force(xdot, c)
+    fk = gas_force(x, c)
+    fs = end_stop_force(x, c)
+    return {"damping": fc, "gas": fk, "end_stop": fs, "total": fc + fk + fs,
+            "pressure": fk / c.a2, "valve_open": valve_open(xdot)}

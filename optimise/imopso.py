@@ -1,0 +1,560 @@
+"""IMOPSO: MOPSO (Coello Coello et al. 2004) with the three improvements of the paper's section 4.2.
+
+The class follows pymoo 0.6.2's ``Algorithm`` API, so
+``pymoo.optimize.minimize(problem, IMOPSO(pop_size=100), ("n_gen", 300), seed=1)`` works on any
+box-bounded pymoo ``Problem`` (any ``n_obj >= 1``, inequality constraints ``G <= 0`` optional).
+``res.X``, ``res.F``, ``res.G`` are the external archive (the approximated Pareto front).
+
+Notation: ``t`` is pymoo's generation counter ``n_iter`` (t = 1 is the random initial swarm, the
+first swarm move produces generation 2), ``t_max`` the number of generations of the run.
+
+Base algorithm (the "classic MOPSO" when all three switches are off), as in Coello 2004 and his
+reference code:
+    v <- w v + c1 r1 (pbest - x) + c2 r2 (leader - x),   r1, r2 ~ U(0, 1) per dimension
+    x <- x + v,  with w = 0.4, c1 = c2 = 1.0, velocities initialised to 0,
+leaders from the adaptive-grid archive (``optimise.archive.GridArchive``), personal best replaced
+when the new position dominates it and with probability 1/2 when neither dominates, positions
+clipped to the box with the velocity component reversed, and Coello's mutation: with probability
+``p = (1 - t / (t_max * mutation_rate)) ** 1.5`` (0 once t >= t_max * mutation_rate, rate 0.5)
+one random dimension j of the particle is redrawn uniformly from
+``[x_j - p (xu_j - xl_j) / 2, x_j + p (xu_j - xl_j) / 2]`` clipped to the box.
+
+Scalar fitness (the paper uses a particle's "fitness" but never defines it for two objectives):
+    phi_i = mean_j (F_ij - z*_j) / s_j
+with z* the ideal point of the archive (best value of each objective found so far) and s_j the
+extent of the archive front in objective j (nadir - ideal); where that extent is zero (always for a
+single-objective problem) s_j is the spread of the current swarm, max_i F_ij - z*_j (1 if that is
+zero too).  So phi ~ 0.5 on a linear front and grows with the distance to the front.  Infeasible
+particles get ``phi = max(phi_feasible, 1) + CV_i / max CV`` so they rank behind every feasible one.
+
+Improvement 1, adaptive inertia weight (eq. 22).  The extraction reads
+"w = w_max (1 - t_c/t_max), f_diff . delta_w ; w_min + (w_max - w_min) exp(0.1 x t_c/t_max), else"
+with signs lost.  Our reading (tau = t / t_max):
+    w_low  = max(w_min, w_max (1 - tau))                        (decays to w_min)
+    w_high = w_min + (w_max - w_min) exp(-0.1 tau)              (stays near w_max)
+and f_diff = min(1, std(phi) / mean(phi)) over the swarm, the coefficient of variation of the
+scalar fitness (0 when all particles have the same fitness).  The prose of section 4.2 says: "when
+the fitness diversity among the particles is high, the inertia weight is increased to promote global
+exploration ... when the fitness diversity is low, the inertia weight is decreased to enhance local
+exploitation".  Hence the default ``inertia_rule="paper"``:
+    w = w_high if f_diff >= delta_w else w_low.
+``inertia_rule="inverse"`` implements the opposite (textbook) reading, low diversity -> larger w:
+    w = w_low if f_diff >= delta_w else w_high.
+w always lies in [w_min, w_max].
+
+Improvement 2, dynamic flight parameters (eqs. 23-24), per particle:
+    c1 = a1 sigmoid(d_p) + b1,   c2 = a2 sigmoid(d_g) + b2,    sigmoid(z) = 1 / (1 + exp(-z))
+    d_p = ||x - pbest|| / ||xu - xl||,   d_g = ||x - leader|| / ||xu - xl||   (both in [0, 1])
+    delta = gamma_c * clip(phi_i - mean(phi), -1, 1)
+    c1 <- c1 + delta,   c2 <- c2 + delta     (``coefficient_shift="paper"``)
+The text says that when a particle is worse than average (f_cur > f_avg) "c1 and c2 are
+appropriately increased to enhance global exploration" and the extracted eq. 24 shows "+" in both
+lines, hence both are shifted by the same signed amount.  ``coefficient_shift="opposite"``
+(c2 <- c2 - delta: a worse particle trusts its own memory more and the leader less) is available.
+Bounds: c1 in [a1/2 + b1 - gamma_c, a1 sigmoid(1) + b1 + gamma_c] = [1.65, 2.197] and
+c2 in [a2/2 + b2 - gamma_c, a2 sigmoid(1) + b2 + gamma_c] = [2.40, 2.831] with Table 3 values.
+
+Improvement 3, adaptive mutation probability (eq. 25):
+    p(t) = (1 - (t - 1) / (t_max - 1)) ** (1 / eta),   eta = 0.1
+so p(1) = 1, p(t_max) = 0 and with the exponent 10 it decays fast (p = 0.35 at 10 % of the run).
+Each particle is mutated with probability p, on one random dimension j, redrawn uniformly in
+``[x_j - p (xu_j - xl_j), x_j + p (xu_j - xl_j)]`` clipped to the box (the range shrinks with p;
+this is the non-uniform mutation of the MATLAB MOPSO of Yarpiz that eq. 25 is taken from).  The
+mutation acts on the new position before it is evaluated, so a generation costs ``pop_size``
+evaluations.
+
+Further design choices (not in the paper, kept explicit):
+    * velocity clamping to ``max_velocity_rate * (xu - xl)`` per dimension (0.5 by default);
+    * boundary handling: clip the position, multiply the offending velocity component by
+      ``boundary_velocity`` (-1 = reverse, as Coello; 0 = stop);
+    * the archive recomputes its grid at every update and never truncates the extreme members
+      (see ``optimise.archive``);
+    * ``constriction``: optionally scale the velocity by Clerc's constriction factor
+      chi = 2 / |2 - phi - sqrt(phi^2 - 4 phi)| for phi = c1 + c2 > 4 (as SMPSO does).  The paper's
+      coefficients give c1 + c2 ~ 4.0-5.0, which makes an unconstricted swarm oscillate with
+      growing amplitude: only the velocity clamp then bounds it.
+    * The algorithm state is made of NumPy arrays, a pymoo Population and a NumPy Generator, so the
+      whole object pickles; pickling after a generation and continuing reproduces the run exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+import numpy as np
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.population import Population
+from pymoo.core.sampling import Sampling
+from pymoo.operators.sampling.rnd import FloatRandomSampling
+from pymoo.termination.max_eval import MaximumFunctionCallTermination
+from pymoo.termination.max_gen import MaximumGenerationTermination
+from pymoo.util.display.multi import MultiObjectiveOutput
+from pymoo.util.display.single import SingleObjectiveOutput
+
+from optimise.archive import GridArchive, constrained_dominates
+
+__all__ = [
+    "IMOPSO",
+    "MOPSO",
+    "adaptive_inertia_weight",
+    "flight_coefficients",
+    "mutation_probability",
+    "coello_mutation_probability",
+    "scalar_fitness",
+    "fitness_diversity",
+]
+
+
+# ====================================================================================== formulas
+def adaptive_inertia_weight(
+    f_diff: float,
+    t: float,
+    t_max: float,
+    w_min: float = 0.3,
+    w_max: float = 0.9,
+    delta_w: float = 0.3,
+    rule: Literal["paper", "inverse"] = "paper",
+) -> float:
+    """Inertia weight of eq. 22 (our reading, see the module docstring).
+
+    Args:
+        f_diff: fitness diversity in [0, 1].
+        t: current generation (1-based). t_max: generations of the run.
+        w_min, w_max: inertia bounds. delta_w: diversity threshold.
+        rule: "paper" (high diversity -> large w) or "inverse" (low diversity -> large w).
+
+    Returns:
+        w in [w_min, w_max].
+    """
+    tau = min(max(t / t_max, 0.0), 1.0)
+    w_low = max(w_min, w_max * (1.0 - tau))
+    w_high = w_min + (w_max - w_min) * math.exp(-0.1 * tau)
+    high = f_diff >= delta_w
+    if rule == "paper":
+        w = w_high if high else w_low
+    elif rule == "inverse":
+        w = w_low if high else w_high
+    else:
+        raise ValueError(f"unknown inertia rule {rule!r}")
+    return float(min(max(w, w_min), w_max))
+
+
+def _sigmoid(z: np.ndarray) -> np.ndarray:
+    return 1.0 / (1.0 + np.exp(-z))
+
+
+def flight_coefficients(
+    d_p: np.ndarray,
+    d_g: np.ndarray,
+    phi: np.ndarray,
+    a1: float = 1.5,
+    a2: float = 1.0,
+    b1: float = 1.0,
+    b2: float = 2.0,
+    gamma_c: float = 0.1,
+    shift: Literal["paper", "opposite"] = "paper",
+    phi_avg: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-particle c1, c2 of eqs. 23-24.
+
+    Args:
+        d_p: normalised distance to the personal best, shape (n,), in [0, 1].
+        d_g: normalised distance to the leader, shape (n,), in [0, 1].
+        phi: scalar fitness of the particles, shape (n,), lower is better.
+        a1, a2, b1, b2: eq. 23 coefficients. gamma_c: eq. 24 adjustment factor.
+        shift: "paper" shifts c1 and c2 by +gamma_c (phi - phi_avg); "opposite" shifts c2 by minus.
+        phi_avg: swarm mean fitness (defaults to ``phi.mean()``).
+
+    Returns:
+        (c1, c2), each shape (n,).
+    """
+    phi = np.asarray(phi, dtype=float)
+    if phi_avg is None:
+        phi_avg = float(phi.mean()) if phi.size else 0.0
+    c1 = a1 * _sigmoid(np.asarray(d_p, dtype=float)) + b1
+    c2 = a2 * _sigmoid(np.asarray(d_g, dtype=float)) + b2
+    delta = gamma_c * np.clip(phi - phi_avg, -1.0, 1.0)
+    if shift == "paper":
+        return c1 + delta, c2 + delta
+    if shift == "opposite":
+        return c1 + delta, c2 - delta
+    raise ValueError(f"unknown coefficient shift {shift!r}")
+
+
+def mutation_probability(t: float, t_max: float, eta: float = 0.1) -> float:
+    """Adaptive mutation probability of eq. 25, p = (1 - (t-1)/(t_max-1))^(1/eta).
+
+    Args:
+        t: current generation (1-based). t_max: generations of the run (>= 2). eta: rate coefficient.
+
+    Returns:
+        p in [0, 1]; 1 at t = 1, 0 at t >= t_max.
+    """
+    if t_max <= 1:
+        return 0.0
+    base = 1.0 - (t - 1.0) / (t_max - 1.0)
+    return float(min(max(base, 0.0), 1.0) ** (1.0 / eta))
+
+
+def coello_mutation_probability(t: float, t_max: float, mutation_rate: float = 0.5) -> float:
+    """Coello 2004 mutation probability, (1 - t / (t_max * mutation_rate))^1.5, 0 past the end.
+
+    Args:
+        t: current generation. t_max: generations of the run. mutation_rate: fraction of the run
+            during which mutation acts.
+
+    Returns:
+        p in [0, 1].
+    """
+    if mutation_rate <= 0.0:
+        return 0.0
+    base = 1.0 - t / (t_max * mutation_rate)
+    return float(max(base, 0.0) ** 1.5)
+
+
+def scalar_fitness(
+    F: np.ndarray, CV: np.ndarray, archive_F: np.ndarray | None = None
+) -> np.ndarray:
+    """Scalar fitness phi of the particles (lower is better), see the module docstring.
+
+    Args:
+        F: particle objectives, shape (n, n_obj).
+        CV: particle constraint violations, shape (n,).
+        archive_F: objectives of the feasible archive members, shape (m, n_obj), or None.
+
+    Returns:
+        phi, shape (n,).
+    """
+    F = np.atleast_2d(np.asarray(F, dtype=float))
+    CV = np.asarray(CV, dtype=float).reshape(-1)
+    n = len(F)
+    feas = CV <= 0.0
+    phi = np.zeros(n)
+    if feas.any():
+        Ff = F[feas]
+        if archive_F is not None and len(archive_F) > 0:
+            ideal = np.minimum(archive_F.min(axis=0), Ff.min(axis=0))
+            extent = archive_F.max(axis=0) - ideal
+        else:
+            ideal = Ff.min(axis=0)
+            extent = np.zeros(F.shape[1])
+        swarm_extent = Ff.max(axis=0) - ideal
+        tiny = 1e-12 * (1.0 + np.abs(ideal))
+        scale = np.where(extent > tiny, extent, np.where(swarm_extent > tiny, swarm_extent, 1.0))
+        phi[feas] = np.mean((Ff - ideal) / scale, axis=1)
+    if (~feas).any():
+        worst = max(float(phi[feas].max()), 1.0) if feas.any() else 1.0
+        cv = CV[~feas]
+        finite = np.isfinite(cv)
+        cv_max = float(cv[finite].max()) if finite.any() else 1.0
+        ratio = np.where(finite, cv / cv_max if cv_max > 0 else 1.0, 1.0)
+        phi[~feas] = worst + ratio
+    return phi
+
+
+def fitness_diversity(phi: np.ndarray) -> float:
+    """Fitness diversity f_diff = min(1, std(phi) / mean(phi)) (0 if all equal).
+
+    Args:
+        phi: scalar fitness, shape (n,), non-negative.
+
+    Returns:
+        f_diff in [0, 1].
+    """
+    phi = np.asarray(phi, dtype=float)
+    if phi.size < 2:
+        return 0.0
+    sd = float(phi.std())
+    mu = float(phi.mean())
+    if sd <= 1e-15 * (1.0 + abs(mu)):
+        return 0.0
+    if mu <= 0.0:
+        return 1.0
+    return min(1.0, sd / mu)
+
+
+# ====================================================================================== algorithm
+class IMOPSO(Algorithm):
+    """Improved MOPSO (paper section 4.2) on top of Coello's grid-archive MOPSO.
+
+    Args:
+        pop_size: swarm size n.
+        archive_size: archive capacity (default ``pop_size``).
+        n_div: grid divisions per objective.
+        w_min, w_max, delta_w: eq. 22 parameters (Table 3 and text).
+        a1, a2, b1, b2: eq. 23 (the paper's alpha1, alpha2, beta1, beta2).
+        gamma_c: eq. 24 adjustment factor. eta: eq. 25 mutation-rate coefficient.
+        t_max: generations used by the schedules; None = take n_max_gen (or n_max_evals / pop_size)
+            from the termination, else ``default_t_max``.
+        default_t_max: fallback t_max (Table 3: 300).
+        w, c1, c2: fixed values used when the corresponding improvement is off (Coello: 0.4, 1, 1).
+        mutation_rate: Coello's mutation rate, used when ``adaptive_mutation`` is off.
+        adaptive_inertia, dynamic_coefficients, adaptive_mutation: the three switches.
+        inertia_rule: "paper" or "inverse", see ``adaptive_inertia_weight``.
+        coefficient_shift: "paper" or "opposite", see ``flight_coefficients``.
+        max_velocity_rate: velocity clamp as a fraction of the box width.
+        boundary_velocity: factor applied to a velocity component whose position hit a bound.
+        constriction: apply Clerc's constriction factor when c1 + c2 > 4.
+        leader_x, truncation_power, regrid, keep_extremes: archive settings (``GridArchive``).
+        sampling: initial swarm sampling (uniform in the box by default).
+    """
+
+    def __init__(
+        self,
+        pop_size: int = 100,
+        archive_size: int | None = None,
+        n_div: int = 30,
+        w_min: float = 0.3,
+        w_max: float = 0.9,
+        delta_w: float = 0.3,
+        a1: float = 1.5,
+        a2: float = 1.0,
+        b1: float = 1.0,
+        b2: float = 2.0,
+        gamma_c: float = 0.1,
+        eta: float = 0.1,
+        t_max: int | None = None,
+        default_t_max: int = 300,
+        w: float = 0.4,
+        c1: float = 1.0,
+        c2: float = 1.0,
+        mutation_rate: float = 0.5,
+        adaptive_inertia: bool = True,
+        dynamic_coefficients: bool = True,
+        adaptive_mutation: bool = True,
+        inertia_rule: Literal["paper", "inverse"] = "paper",
+        coefficient_shift: Literal["paper", "opposite"] = "paper",
+        max_velocity_rate: float = 0.5,
+        boundary_velocity: float = -1.0,
+        constriction: bool = False,
+        leader_x: float = 10.0,
+        truncation_power: float = 1.0,
+        regrid: Literal["outside", "always"] = "always",
+        keep_extremes: bool = True,
+        sampling: Sampling | None = None,
+        output: Any = None,
+        **kwargs: Any,
+    ) -> None:
+        self._auto_output = output is None
+        super().__init__(output=output, **kwargs)
+        self.pop_size = int(pop_size)
+        self.archive_size = int(archive_size) if archive_size is not None else int(pop_size)
+        self.n_div = n_div
+        self.w_min, self.w_max, self.delta_w = w_min, w_max, delta_w
+        self.a1, self.a2, self.b1, self.b2 = a1, a2, b1, b2
+        self.gamma_c, self.eta = gamma_c, eta
+        self.t_max_param = t_max
+        self.default_t_max = default_t_max
+        self.w_fixed, self.c1_fixed, self.c2_fixed = w, c1, c2
+        self.mutation_rate = mutation_rate
+        self.adaptive_inertia = adaptive_inertia
+        self.dynamic_coefficients = dynamic_coefficients
+        self.adaptive_mutation = adaptive_mutation
+        self.inertia_rule = inertia_rule
+        self.coefficient_shift = coefficient_shift
+        self.max_velocity_rate = max_velocity_rate
+        self.boundary_velocity = boundary_velocity
+        self.constriction = constriction
+        self.leader_x = leader_x
+        self.truncation_power = truncation_power
+        self.regrid = regrid
+        self.keep_extremes = keep_extremes
+        self.sampling = sampling if sampling is not None else FloatRandomSampling()
+
+        # state (filled in _setup / _initialize_advance); all NumPy, hence picklable
+        self.t_max: int = default_t_max
+        self.xl = self.xu = self.v_max = None
+        self.X: np.ndarray | None = None  # (n, n_var) current positions
+        self.V: np.ndarray | None = None  # (n, n_var) velocities
+        self.F: np.ndarray | None = None  # (n, n_obj) current objectives
+        self.CV: np.ndarray | None = None  # (n,) current violations
+        self.pbest_X = self.pbest_F = self.pbest_CV = None
+        self.pbest_pop: Population | None = None
+        self.grid: GridArchive | None = None
+        self.archive_pop: Population | None = None
+        # last generation's adaptive quantities, for inspection / logging
+        self.w: float = w
+        self.f_diff: float = float("nan")
+        self.c1: np.ndarray | None = None
+        self.c2: np.ndarray | None = None
+        self.p_mut: float = 0.0
+        self.n_mutated: int = 0
+
+    # ------------------------------------------------------------------ setup
+    def setup(self, problem: Any, **kwargs: Any) -> "IMOPSO":
+        """pymoo setup; picks the single- or multi-objective display when none was given."""
+        if self._auto_output:
+            self.output = SingleObjectiveOutput() if problem.n_obj == 1 else MultiObjectiveOutput()
+        return super().setup(problem, **kwargs)
+
+    def _setup(self, problem: Any, **kwargs: Any) -> None:
+        if problem.xl is None or problem.xu is None:
+            raise ValueError("IMOPSO needs a box-bounded problem (xl, xu)")
+        self.xl = np.asarray(problem.xl, dtype=float) * np.ones(problem.n_var)
+        self.xu = np.asarray(problem.xu, dtype=float) * np.ones(problem.n_var)
+        if not np.all(np.isfinite(self.xl) & np.isfinite(self.xu)):
+            raise ValueError("IMOPSO needs finite bounds")
+        self.v_max = self.max_velocity_rate * (self.xu - self.xl)
+        self.t_max = self._resolve_t_max()
+        self.grid = GridArchive(
+            self.archive_size,
+            n_div=self.n_div,
+            leader_x=self.leader_x,
+            truncation_power=self.truncation_power,
+            regrid=self.regrid,
+            keep_extremes=self.keep_extremes,
+        )
+
+    def _resolve_t_max(self) -> int:
+        if self.t_max_param is not None:
+            return max(2, int(self.t_max_param))
+        term = self.termination
+        if isinstance(term, MaximumGenerationTermination) and math.isfinite(term.n_max_gen):
+            return max(2, int(term.n_max_gen))
+        if isinstance(term, MaximumFunctionCallTermination) and math.isfinite(term.n_max_evals):
+            return max(2, int(math.ceil(term.n_max_evals / self.pop_size)))
+        return max(2, int(self.default_t_max))
+
+    # ------------------------------------------------------------------ helpers
+    @staticmethod
+    def _arrays(pop: Population) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        X, F, CV = pop.get("X", "F", "CV")
+        X = np.asarray(X, dtype=float)
+        F = np.asarray(F, dtype=float)
+        CV = np.asarray(CV, dtype=float).reshape(len(pop), -1)[:, 0]
+        # NaN objectives are treated as infinitely bad and infeasible
+        bad = ~np.all(np.isfinite(F), axis=1) | ~np.isfinite(CV)
+        if bad.any():
+            F = np.where(np.isfinite(F), F, np.inf)
+            CV = np.where(bad, np.inf, CV)
+        return X, F, CV
+
+    def _update_archive(self, pop: Population) -> None:
+        X, F, CV = self._arrays(pop)
+        old = self.archive_pop if self.archive_pop is not None else Population.empty()
+        keep = self.grid.update(X, F, CV, self.random_state)
+        merged = Population.merge(old, pop) if len(old) else pop
+        self.archive_pop = merged[keep]
+
+    # ------------------------------------------------------------------ pymoo hooks
+    def _initialize_infill(self) -> Population:
+        return self.sampling.do(self.problem, self.pop_size, random_state=self.random_state)
+
+    def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        X, F, CV = self._arrays(infills)
+        self.X, self.F, self.CV = X.copy(), F.copy(), CV.copy()
+        self.V = np.zeros_like(X)  # Coello: velocities start at 0
+        self.pbest_X, self.pbest_F, self.pbest_CV = X.copy(), F.copy(), CV.copy()
+        self.pbest_pop = infills.copy()
+        self._update_archive(infills)
+
+    def _infill(self) -> Population:
+        rng = self.random_state
+        n, n_var = self.X.shape
+        t = int(self.n_iter)
+        grid = self.grid
+
+        # scalar fitness of the current swarm and its diversity
+        arch_F = grid.F if grid.feasible else None
+        phi = scalar_fitness(self.F, self.CV, arch_F)
+        self.f_diff = fitness_diversity(phi)
+
+        # inertia (eq. 22)
+        if self.adaptive_inertia:
+            self.w = adaptive_inertia_weight(
+                self.f_diff, t, self.t_max, self.w_min, self.w_max, self.delta_w, self.inertia_rule
+            )
+        else:
+            self.w = self.w_fixed
+
+        # leaders
+        L = grid.X[grid.select_leaders(n, rng)]
+
+        # flight coefficients (eqs. 23-24)
+        if self.dynamic_coefficients:
+            diag = float(np.linalg.norm(self.xu - self.xl))
+            d_p = np.linalg.norm(self.X - self.pbest_X, axis=1) / diag
+            d_g = np.linalg.norm(self.X - L, axis=1) / diag
+            c1, c2 = flight_coefficients(
+                d_p, d_g, phi, self.a1, self.a2, self.b1, self.b2, self.gamma_c, self.coefficient_shift
+            )
+        else:
+            c1 = np.full(n, float(self.c1_fixed))
+            c2 = np.full(n, float(self.c2_fixed))
+        self.c1, self.c2 = c1, c2
+
+        # velocity and position
+        r1 = rng.random((n, n_var))
+        r2 = rng.random((n, n_var))
+        V = self.w * self.V + c1[:, None] * r1 * (self.pbest_X - self.X) + c2[:, None] * r2 * (L - self.X)
+        if self.constriction:
+            phi_c = c1 + c2
+            chi = np.ones(n)
+            big = phi_c > 4.0
+            chi[big] = 2.0 / np.abs(2.0 - phi_c[big] - np.sqrt(phi_c[big] ** 2 - 4.0 * phi_c[big]))
+            V = chi[:, None] * V
+        V = np.clip(V, -self.v_max, self.v_max)
+        Xn = self.X + V
+        low, high = Xn < self.xl, Xn > self.xu
+        out = low | high
+        Xn = np.clip(Xn, self.xl, self.xu)
+        V = np.where(out, self.boundary_velocity * V, V)
+
+        # mutation (eq. 25 or Coello)
+        if self.adaptive_mutation:
+            p = mutation_probability(t, self.t_max, self.eta)
+            half_range = p * (self.xu - self.xl)
+        else:
+            p = coello_mutation_probability(t, self.t_max, self.mutation_rate)
+            half_range = 0.5 * p * (self.xu - self.xl)
+        mutate = rng.random(n) < p
+        self.p_mut = p
+        self.n_mutated = int(mutate.sum())
+        if self.n_mutated:
+            rows = np.flatnonzero(mutate)
+            dims = rng.integers(n_var, size=len(rows))
+            x = Xn[rows, dims]
+            lo = np.maximum(x - half_range[dims], self.xl[dims])
+            hi = np.minimum(x + half_range[dims], self.xu[dims])
+            Xn[rows, dims] = lo + rng.random(len(rows)) * (hi - lo)
+
+        self.V = V
+        return Population.new("X", Xn)
+
+    def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        assert infills is not None, "IMOPSO uses the ask-and-tell interface: infills are required"
+        X, F, CV = self._arrays(infills)
+        self.X, self.F, self.CV = X, F, CV
+
+        # personal best: replace if the new position dominates, keep if dominated, else coin flip
+        new_dom = constrained_dominates(F, CV, self.pbest_F, self.pbest_CV)
+        old_dom = constrained_dominates(self.pbest_F, self.pbest_CV, F, CV)
+        coin = self.random_state.random(len(F)) < 0.5
+        repl = new_dom | (~old_dom & coin)
+        if repl.any():
+            idx = np.flatnonzero(repl)
+            self.pbest_X[idx] = X[idx]
+            self.pbest_F[idx] = F[idx]
+            self.pbest_CV[idx] = CV[idx]
+            for i in idx:
+                self.pbest_pop[i] = infills[i]
+
+        self._update_archive(infills)
+
+    def _set_optimum(self, **kwargs: Any) -> None:
+        self.opt = self.archive_pop.copy() if self.archive_pop is not None else Population.empty()
+
+
+class MOPSO(IMOPSO):
+    """Classic MOPSO (Coello Coello et al. 2004): IMOPSO with the three improvements switched off.
+
+    Fixed w = 0.4, c1 = c2 = 1.0 (Coello's values), Coello's mutation with rate 0.5.  Any IMOPSO
+    keyword can be overridden.
+    """
+
+    def __init__(self, pop_size: int = 100, **kwargs: Any) -> None:
+        kwargs.setdefault("adaptive_inertia", False)
+        kwargs.setdefault("dynamic_coefficients", False)
+        kwargs.setdefault("adaptive_mutation", False)
+        super().__init__(pop_size=pop_size, **kwargs)
