@@ -1,0 +1,125 @@
+"""Speed benchmark: microseconds per candidate-step, all measured in one process.
+
+* ``batched_N``: :func:`hps_mujoco.rollout.simulate_batch` with N candidates in one model and one
+  vectorised passive callback (N = 1, 16, 64, 256);
+* ``naive``: the baseline to beat - one single-vehicle model and MjData per candidate, each with a
+  scalar Python strut callback, stepped one after the other, recording the same state per step;
+* ``floor_64``: the batched model at N = 64 stepped by the same loop with no callback at all.
+
+Absolute timings depend on the machine and its load; the ratios are what to compare. Each figure
+is the best of ``repeats`` runs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from contextlib import ExitStack
+from typing import Callable
+
+import mujoco
+import numpy as np
+
+from .model import build_plate_batch
+from .params import QuarterVehicleParams, StrutParams
+from .passive import passive_forces
+from .roads import SineRoad
+from .rollout import RolloutSettings, simulate_batch
+
+BENCH_ROAD = SineRoad(amplitude=0.02, frequency=1.5)
+BATCH_SIZES = (1, 16, 64, 256)
+NAIVE_CANDIDATES = 16
+
+
+def _designs(n: int) -> list[StrutParams]:
+    """n distinct designs spread over the 0.3-1.7 box (deterministic)."""
+    f = np.linspace(0.5, 1.5, n) if n > 1 else np.array([1.0])
+    return [StrutParams().with_design(0.012 * a, 0.008 * (2 - a), 0.080 * (0.5 + a / 2)) for a in f]
+
+
+def time_batched(n: int, steps: int, dt: float, integrator: str, callback: bool = True) -> float:
+    """Wall time per candidate-step, us, of one batched rollout of ``steps`` steps."""
+    s = RolloutSettings(duration=steps * dt, settle=0.0, dt=dt, integrator=integrator)
+    struts = _designs(n)
+    simulate_batch(struts, BENCH_ROAD, settings=s, strut_callback=callback)   # warm-up + compile cache
+    t0 = time.perf_counter()
+    simulate_batch(struts, BENCH_ROAD, settings=s, strut_callback=callback)
+    return (time.perf_counter() - t0) / (n * steps) * 1e6
+
+
+def _scalar_strut_callback(p: StrutParams, ms: float, g: float, sprung: int, unsprung: int) -> Callable:
+    """Per-candidate Python callback with scalar math (the naive approach)."""
+    a1, a2 = p.piston_area, p.rod_area
+    da = a1 - a2
+    cs_as = p.cs * math.pi * p.orifice_diameter**2 / 4
+    cd_ad = p.cd * math.pi * p.valve_diameter**2 / 4
+    kc = p.rho * da**3 / (2 * p.n_orifices**2 * (cs_as + cd_ad) ** 2)
+    kr = p.rho * da**3 / (2 * p.n_orifices**2 * cs_as**2)
+    v0 = a1 * p.gas_height
+    xlim = p.gas_limit_fraction * v0 / a2
+
+    def cb(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        x = min(d.qpos[unsprung] - d.qpos[sprung], xlim)
+        xdot = d.qvel[unsprung] - d.qvel[sprung]
+        f = (kc if xdot >= 0 else kr) * xdot * abs(xdot) + ms * g * (v0 / (v0 - a2 * x)) ** p.polytropic_exponent
+        d.qfrc_passive[sprung] += f
+        d.qfrc_passive[unsprung] -= f
+    return cb
+
+
+def time_naive(n: int, steps: int, dt: float, integrator: str) -> float:
+    """Wall time per candidate-step, us, of n separate models each with a Python callback."""
+    vehicle = QuarterVehicleParams()
+    model, lay = build_plate_batch([vehicle], dt=dt, integrator=integrator)
+    datas = [mujoco.MjData(model) for _ in range(n)]
+    road = BENCH_ROAD.elevation(np.arange(steps + 1) * dt)
+    rate = np.diff(road) / dt
+    rq, rv = int(lay.road_qpos[0]), int(lay.road_dof[0])
+    bufs = [(np.empty((steps, model.nq)), np.empty((steps, model.nv)), np.empty((steps, model.nsensordata)))
+            for _ in range(n)]
+    with ExitStack() as stack:
+        for d, p in zip(datas, _designs(n)):
+            cb = _scalar_strut_callback(p, vehicle.sprung_mass, vehicle.gravity,
+                                        int(lay.sprung_dof[0]), int(lay.unsprung_dof[0]))
+            stack.enter_context(passive_forces(d, cb))
+        t0 = time.perf_counter()
+        for k in range(steps):
+            for d, (bq, bv, ba) in zip(datas, bufs):
+                d.qpos[rq] = road[k]
+                d.qvel[rv] = rate[k]
+                bq[k] = d.qpos
+                bv[k] = d.qvel
+                mujoco.mj_step(model, d)
+                ba[k] = d.sensordata
+        return (time.perf_counter() - t0) / (n * steps) * 1e6
+
+
+def run_bench(steps: int = 2000, repeats: int = 3, dt: float = 1e-3, integrator: str = "euler",
+              progress: Callable[[str], None] | None = None) -> dict:
+    """Run all measurements; returns ``{"us_per_candidate_step": {...}, "ratios": {...}, "settings": {...}}``."""
+    say = progress or (lambda msg: None)
+    us: dict[str, float] = {}
+    for n in BATCH_SIZES:
+        say(f"batched N={n}")
+        us[f"batched_{n}"] = min(time_batched(n, steps, dt, integrator) for _ in range(repeats))
+    say(f"naive ({NAIVE_CANDIDATES} candidates)")
+    us["naive"] = min(time_naive(NAIVE_CANDIDATES, steps, dt, integrator) for _ in range(repeats))
+    say("floor N=64 (no callback)")
+    us["floor_64"] = min(time_batched(64, steps, dt, integrator, callback=False) for _ in range(repeats))
+    return {
+        "us_per_candidate_step": us,
+        "ratios": {"naive_over_batched_64": us["naive"] / us["batched_64"],
+                   "batched_64_over_floor_64": us["batched_64"] / us["floor_64"]},
+        "settings": {"steps": steps, "repeats": repeats, "dt": dt, "integrator": integrator,
+                     "naive_candidates": NAIVE_CANDIDATES, "road": BENCH_ROAD.describe()},
+    }
+
+
+def format_bench(result: dict) -> str:
+    """Readable table of a :func:`run_bench` result."""
+    lines = ["us per candidate-step:"]
+    lines += [f"  {k:<12} {v:8.3f}" for k, v in result["us_per_candidate_step"].items()]
+    lines += ["ratios:"] + [f"  {k:<26} {v:6.2f}" for k, v in result["ratios"].items()]
+    s = result["settings"]
+    lines.append(f"({s['steps']} steps, best of {s['repeats']}, dt {s['dt']} s, {s['integrator']})")
+    return "\n".join(lines)

@@ -1,0 +1,73 @@
+"""Strut designs as the paper states them: (d0, dv1, h0) in mm, and CSV files of such designs."""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Iterable, Sequence
+
+from .params import ParameterError, StrutParams
+
+DESIGN_COLUMNS = ("d0_mm", "dv1_mm", "h0_mm")
+
+
+def check_design_mm(d0_mm: float, dv1_mm: float, h0_mm: float, where: str = "") -> tuple[float, float, float]:
+    """Validate one design in mm: finite and > 0, named by its CLI field (``--d0-mm`` ...)."""
+    out = []
+    for name, v in zip(DESIGN_COLUMNS, (d0_mm, dv1_mm, h0_mm)):
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{where}{name} must be a number, got {v!r}") from None
+        if not math.isfinite(f) or f <= 0:
+            raise ParameterError(f"{where}{name} = {v!r} is outside the allowed range (0, inf) mm")
+        out.append(f)
+    return out[0], out[1], out[2]
+
+
+def strut_from_mm(d0_mm: float, dv1_mm: float, h0_mm: float, base: StrutParams = StrutParams(),
+                  where: str = "") -> StrutParams:
+    """StrutParams with the design (d0, dv1, h0) given in mm on top of ``base``; raises
+    ParameterError naming the CLI field for non-positive values and the dataclass field otherwise."""
+    d0, dv1, h0 = check_design_mm(d0_mm, dv1_mm, h0_mm, where)
+    try:
+        return replace(base, orifice_diameter=d0 * 1e-3, valve_diameter=dv1 * 1e-3, gas_height=h0 * 1e-3)
+    except ParameterError as e:
+        raise ParameterError(f"{where}{e}") from None
+
+
+def read_designs_csv(path: str | Path) -> list[tuple[float, float, float]]:
+    """Read designs from a CSV with header columns ``d0_mm,dv1_mm,h0_mm`` (others ignored)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"batch file {str(p)!r} does not exist")
+    with p.open(newline="") as fh:
+        reader = csv.reader(fh)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise ParameterError(f"batch file {str(p)!r} is empty") from None
+        missing = [c for c in DESIGN_COLUMNS if c not in header]
+        if missing:
+            raise ParameterError(f"batch file {str(p)!r} lacks column(s) {', '.join(missing)} "
+                                 f"(header must contain {','.join(DESIGN_COLUMNS)})")
+        idx = [header.index(c) for c in DESIGN_COLUMNS]
+        designs = []
+        for row_no, row in enumerate(reader, start=2):
+            if not row or all(not c.strip() for c in row):
+                continue
+            try:
+                vals = [row[i] for i in idx]
+            except IndexError:
+                raise ParameterError(f"batch file {str(p)!r} row {row_no}: missing cell(s)") from None
+            designs.append(check_design_mm(*vals, where=f"batch file {str(p)!r} row {row_no}: "))
+    if not designs:
+        raise ParameterError(f"batch file {str(p)!r} has no design rows")
+    return designs
+
+
+def struts_from_designs(designs: Iterable[Sequence[float]], base: StrutParams = StrutParams()) -> list[StrutParams]:
+    """One StrutParams per (d0, dv1, h0) mm design."""
+    return [strut_from_mm(*d, base=base, where=f"design {i}: ") for i, d in enumerate(designs)]
