@@ -328,6 +328,7 @@ class IMOPSO(Algorithm):
         max_velocity_rate: float = 0.5,
         boundary_velocity: float = -1.0,
         constriction: bool = False,
+        random_factors: Literal["dimension", "particle"] = "dimension",
         leader_x: float = 10.0,
         truncation_power: float = 1.0,
         regrid: Literal["outside", "always"] = "always",
@@ -356,6 +357,7 @@ class IMOPSO(Algorithm):
         self.max_velocity_rate = max_velocity_rate
         self.boundary_velocity = boundary_velocity
         self.constriction = constriction
+        self.random_factors = random_factors
         self.leader_x = leader_x
         self.truncation_power = truncation_power
         self.regrid = regrid
@@ -485,8 +487,9 @@ class IMOPSO(Algorithm):
         self.c1, self.c2 = c1, c2
 
         # velocity and position
-        r1 = rng.random((n, n_var))
-        r2 = rng.random((n, n_var))
+        shape = (n, n_var) if self.random_factors == "dimension" else (n, 1)
+        r1 = rng.random(shape)
+        r2 = rng.random(shape)
         V = self.w * self.V + c1[:, None] * r1 * (self.pbest_X - self.X) + c2[:, None] * r2 * (L - self.X)
         if self.constriction:
             phi_c = c1 + c2
