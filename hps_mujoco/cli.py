@@ -96,6 +96,48 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--no-progress", action="store_true", help="no progress bar")
     sim.set_defaults(func=cmd_simulate)
 
+    opt = sub.add_parser("optimise", help="optimise (d0, dv1, h0) with IMOPSO, MOPSO or NSGA-II (section 4)")
+    opt.add_argument("--algorithm", choices=("imopso", "mopso", "nsga2"), default="imopso")
+    opt.add_argument("--pop", type=int, default=100, help="population / swarm size (100)")
+    opt.add_argument("--gens", type=int, default=300, help="generations (300, Table 3)")
+    opt.add_argument("--seed", type=int, default=1, help="algorithm seed (1)")
+    opt.add_argument("--road-seed", type=int, default=0, help="road realisation seed, shared by all candidates (0)")
+    opt.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    opt.add_argument("--scheduler", default=None, help="dask scheduler ADDRESS (tcp://host:port) instead of local processes")
+    opt.add_argument("--out", type=Path, required=True, help="output folder (front.csv, front.json, selected.json, log.csv)")
+    opt.add_argument("--resume", action="store_true", help="continue the run checkpointed in --out")
+    opt.add_argument("--x-max", type=_finite("--x-max", 0.0), default=0.065, help="peak rattle-space limit m (0.065)")
+    opt.add_argument("--road", default="iso8608:C", help="road spec as for simulate (iso8608:C)")
+    opt.add_argument("--road-generator", choices=("white-noise", "harmonic"), default="white-noise")
+    opt.add_argument("--noise-intensity", type=_finite("--noise-intensity", 0.0), default=0.5)
+    opt.add_argument("--gq", type=_finite("--gq", 0.0), default=None, help="roughness Gq(n0) m^3")
+    opt.add_argument("--speed", type=_finite("--speed", 0.0), default=10.0, help="m/s (10)")
+    opt.add_argument("--duration", type=_finite("--duration", 0.0), default=22.0, help="s (22: 20 s of metrics)")
+    opt.add_argument("--settle", type=_finite("--settle", 0.0, lo_open=False), default=2.0, help="s (2)")
+    opt.add_argument("--dt", type=_finite("--dt", 0.0), default=1e-3, help="search time step s (1e-3)")
+    opt.add_argument("--integrator", choices=("euler", "implicitfast", "rk4"), default="euler",
+                     help="search integrator (euler); the front is re-evaluated at the final fidelity")
+    opt.add_argument("--final-dt", type=_finite("--final-dt", 0.0), default=1e-3, help="final time step s (1e-3)")
+    opt.add_argument("--final-integrator", choices=("euler", "implicitfast", "rk4"), default="rk4")
+    opt.add_argument("--polytropic-exponent", type=_finite("--polytropic-exponent", 0.0), default=1.0)
+    opt.add_argument("--no-end-stops", action="store_true")
+    opt.add_argument("--sprung-mass", type=_finite("--sprung-mass", 0.0), default=8123.5, help="kg")
+    opt.add_argument("--unsprung-mass", type=_finite("--unsprung-mass", 0.0), default=1669.5, help="kg")
+    opt.add_argument("--tire-stiffness", type=_finite("--tire-stiffness", 0.0), default=2.8e6, help="N/m")
+    opt.add_argument("--bounds-factor", type=_finite("--bounds-factor"), nargs=2, default=(0.3, 1.7),
+                     metavar=("LOW", "HIGH"), help="bounds as factors of the initial design (0.3 1.7)")
+    opt.add_argument("--no-progress", action="store_true")
+    opt.set_defaults(func=cmd_optimise)
+
+    ba = sub.add_parser("benchmark-algorithms", help="Table 2: ft1 (Zakharov) and ft2 (Griewank), best/mean/std")
+    ba.add_argument("--runs", type=int, default=30, help="independent runs (30)")
+    ba.add_argument("--gens", type=int, default=300, help="iterations per run (300)")
+    ba.add_argument("--pop", type=int, default=100, help="population (100)")
+    ba.add_argument("--dim", type=int, default=30, help="search dimension (30)")
+    ba.add_argument("--seed", type=int, default=0)
+    ba.add_argument("--json", action="store_true")
+    ba.set_defaults(func=cmd_benchmark_algorithms)
+
     bench = sub.add_parser("bench", help="microseconds per candidate-step: batched vs naive vs no-callback floor")
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.add_argument("--steps", type=int, default=2000, help="steps per measurement (2000)")
@@ -229,6 +271,73 @@ def format_table(rows: list[dict], road: str, settings) -> str:
                 cells.append(fmt.format(v * scale))
         lines.append(f"{lbl + ' [' + unit + ']':<{label_w}}  " + "  ".join(f"{c:>12}" for c in cells))
     return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# optimise
+
+def study_config_from_args(a: argparse.Namespace):
+    """StudyConfig (search + final fidelity) from parsed ``optimise`` options."""
+    from optimise.problem import StudySettings
+    from optimise.study import StudyConfig
+
+    search = StudySettings(road=a.road, road_generator=a.road_generator, noise_intensity=a.noise_intensity,
+                           gq=a.gq, speed=a.speed, duration=a.duration, settle=a.settle, dt=a.dt,
+                           integrator=a.integrator, seed=a.road_seed, x_max=a.x_max,
+                           polytropic_exponent=a.polytropic_exponent, end_stops=not a.no_end_stops,
+                           sprung_mass=a.sprung_mass, unsprung_mass=a.unsprung_mass,
+                           tire_stiffness=a.tire_stiffness, bounds_factor=tuple(a.bounds_factor))
+    final = search.at_fidelity(a.final_dt, a.final_integrator)
+    return StudyConfig(algorithm=a.algorithm, pop=a.pop, gens=a.gens, seed=a.seed, search=search, final=final)
+
+
+def cmd_optimise(a: argparse.Namespace) -> int:
+    import os
+    from optimise.study import run_study
+
+    if a.pop < 2:
+        raise ParameterError(f"--pop = {a.pop} must be >= 2")
+    if a.gens < 1:
+        raise ParameterError(f"--gens = {a.gens} must be >= 1")
+    workers = a.workers if a.workers is not None else (os.cpu_count() or 1)
+    if workers < 1:
+        raise ParameterError(f"--workers = {workers} must be >= 1")
+    config = study_config_from_args(a)
+    bar = None
+    if not a.no_progress and sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(total=config.gens, desc=f"optimise {a.algorithm}", unit="gen", file=sys.stderr)
+
+    def progress(gen: int, gens: int, row: dict) -> None:
+        if bar is not None:
+            bar.n = gen
+            bar.set_postfix(hv=f"{row['hypervolume']:.4f}", front=row["archive_size"], evals=row["evaluations"])
+            bar.refresh()
+        elif not a.no_progress:
+            if gen == 1 or gen == gens or gen % max(1, gens // 20) == 0:
+                print(f"generation {gen}/{gens}: evaluations {row['evaluations']}, hypervolume "
+                      f"{row['hypervolume']:.4f}, front {row['archive_size']}, feasible "
+                      f"{row['feasible_fraction']:.0%}", file=sys.stderr)
+    try:
+        summary = run_study(config, a.out, workers=workers, scheduler=a.scheduler, resume=a.resume, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    print(f"front: {summary['front_size']} designs, {summary['evaluations']} evaluations, "
+          f"{summary['search_seconds']:.1f} s search, {summary['total_seconds']:.1f} s total; written to {summary['out']}/")
+    return 0
+
+
+def cmd_benchmark_algorithms(a: argparse.Namespace) -> int:
+    from optimise.algotest import format_table2, run_table2
+    from .output import dumps
+
+    for name, v, lo in (("--runs", a.runs, 1), ("--gens", a.gens, 1), ("--pop", a.pop, 2), ("--dim", a.dim, 1)):
+        if v < lo:
+            raise ParameterError(f"{name} = {v} must be >= {lo}")
+    result = run_table2(n_runs=a.runs, n_gen=a.gens, pop_size=a.pop, n_var=a.dim, seed=a.seed)
+    print(dumps(result) if a.json else format_table2(result))
+    return 0
 
 
 # ---------------------------------------------------------------------------------------------

@@ -131,9 +131,10 @@ class GridArchive:
         capacity: int,
         n_div: int = 30,
         leader_x: float = 10.0,
-        truncation_power: float = 1.0,
+        truncation_power: float = 3.0,
         regrid: Literal["outside", "always"] = "always",
         keep_extremes: bool = True,
+        within_cube: Literal["random", "nearest"] = "nearest",
     ) -> None:
         """Create an empty archive.
 
@@ -156,6 +157,7 @@ class GridArchive:
         self.truncation_power = float(truncation_power)
         self.regrid = regrid
         self.keep_extremes = keep_extremes
+        self.within_cube = within_cube
         self.X = np.zeros((0, 0))
         self.F = np.zeros((0, 0))
         self.CV = np.zeros(0)
@@ -258,6 +260,11 @@ class GridArchive:
     def _truncate(self, rng: np.random.Generator) -> np.ndarray:
         """Remove members from crowded cubes until the capacity is met.
 
+        The cube is drawn by roulette with weight ``n_i ** truncation_power`` among cubes holding
+        more than one removable member (any removable cube if there is none).  Inside the cube the
+        victim is a random member (``within_cube="random"``, Coello) or the member closest to its
+        nearest archive neighbour in the grid-normalised objective space (``"nearest"``).
+
         Returns:
             Indices (into the pre-truncation members) of the survivors, shape (capacity,).
         """
@@ -268,22 +275,39 @@ class GridArchive:
         protected = np.zeros(m, dtype=bool)
         if self.keep_extremes:
             protected[np.argmin(self.F, axis=0)] = True
+        nearest = self.within_cube == "nearest"
+        if nearest:
+            Z = (self.F - self.start) / self.width
+            D = np.sqrt(((Z[:, None, :] - Z[None, :, :]) ** 2).sum(axis=2))
+            np.fill_diagonal(D, np.inf)
+            nn_idx = D.argmin(axis=1)
+            nn = D[np.arange(m), nn_idx]
         n_remove = m - self.capacity
         for _ in range(n_remove):
-            removable_cube = np.bincount(inverse[alive & ~protected], minlength=len(counts)) > 0
-            crowded = removable_cube & (counts > 1)
-            pool = crowded if crowded.any() else removable_cube
-            if not pool.any():  # only protected members left: drop the protection
+            removable = alive & ~protected
+            if not removable.any():  # only protected members left: drop the protection
                 protected[:] = False
-                pool = np.bincount(inverse[alive], minlength=len(counts)) > 0
+                removable = alive.copy()
+            n_rem = np.bincount(inverse[removable], minlength=len(counts))
+            pool = n_rem > 1
+            if not pool.any():
+                pool = n_rem > 0
             weight = np.where(pool, counts**self.truncation_power, 0.0)
             cube = rng.choice(len(counts), p=weight / weight.sum())
-            members = np.flatnonzero(alive & ~protected & (inverse == cube))
-            if len(members) == 0:
-                members = np.flatnonzero(alive & (inverse == cube))
-            victim = members[rng.integers(len(members))]
+            members = np.flatnonzero(removable & (inverse == cube))
+            if nearest:
+                victim = members[np.argmin(nn[members])]
+            else:
+                victim = members[rng.integers(len(members))]
             alive[victim] = False
             counts[cube] -= 1.0
+            if nearest:
+                D[victim, :] = np.inf
+                D[:, victim] = np.inf
+                stale = np.flatnonzero(alive & (nn_idx == victim))
+                if len(stale):
+                    nn_idx[stale] = D[stale].argmin(axis=1)
+                    nn[stale] = D[stale, nn_idx[stale]]
         idx = np.flatnonzero(alive)
         self.X, self.F, self.CV = self.X[idx], self.F[idx], self.CV[idx]
         self.coords = self.coords[idx]

@@ -328,11 +328,12 @@ class IMOPSO(Algorithm):
         max_velocity_rate: float = 0.5,
         boundary_velocity: float = -1.0,
         constriction: bool = False,
-        random_factors: Literal["dimension", "particle"] = "dimension",
+        random_factors: Literal["dimension", "particle"] = "particle",
         leader_x: float = 10.0,
-        truncation_power: float = 1.0,
+        truncation_power: float = 3.0,
         regrid: Literal["outside", "always"] = "always",
         keep_extremes: bool = True,
+        within_cube: Literal["random", "nearest"] = "nearest",
         sampling: Sampling | None = None,
         output: Any = None,
         **kwargs: Any,
@@ -362,6 +363,7 @@ class IMOPSO(Algorithm):
         self.truncation_power = truncation_power
         self.regrid = regrid
         self.keep_extremes = keep_extremes
+        self.within_cube = within_cube
         self.sampling = sampling if sampling is not None else FloatRandomSampling()
 
         # state (filled in _setup / _initialize_advance); all NumPy, hence picklable
@@ -406,6 +408,7 @@ class IMOPSO(Algorithm):
             truncation_power=self.truncation_power,
             regrid=self.regrid,
             keep_extremes=self.keep_extremes,
+            within_cube=self.within_cube,
         )
 
     def _resolve_t_max(self) -> int:

@@ -121,11 +121,14 @@ def _stack(designs: Sequence[RefStrut]):
 def simulate_reference(designs: Sequence[RefStrut], road: Callable[[np.ndarray], np.ndarray], *,
                        duration: float, settle: float, dt: float = 1e-3,
                        ms: float = MS, mu: float = MU, kt: float = KT, g: float = G,
+                       tire_unilateral: bool = False,
                        breakpoints: Sequence[float] = (), rtol: float = 1e-10,
                        max_step: float | None = None, method: str = "DOP853") -> ReferenceResult:
     """Integrate eq. 19 for every design (one coupled solve_ivp, same road) from rest at equilibrium.
 
-    road: t (s, array) -> x_r (m); breakpoints: times s where the road is not smooth (the solver
+    road: t (s, array) -> x_r (m); ms, mu kg, kt N/m, g m/s^2: the quarter vehicle; tire_unilateral:
+    the tire force max(0, (ms + mu) g + kt (x_r - x_u)) can only push (lift-off), else it is the
+    bilateral spring of eq. 19; breakpoints: times s where the road is not smooth (the solver
     restarts there); max_step defaults to dt.
     """
     n = len(designs)
@@ -135,6 +138,7 @@ def simulate_reference(designs: Sequence[RefStrut], road: Callable[[np.ndarray],
     x_ext = np.where(stops, X_EXT, np.inf)
     k_stop = np.where(stops, K_STOP, 0.0)
     w = ms * g
+    w_tire = (ms + mu) * g
     # guard only: the validity check below rejects any run that gets near the singular point
     x_guard = 0.999 * v0 / A2
     counter = [0]
@@ -149,12 +153,16 @@ def simulate_reference(designs: Sequence[RefStrut], road: Callable[[np.ndarray],
         fs = k_stop * (np.maximum(x - x_comp, 0.0) + np.minimum(x + x_ext, 0.0))
         return fc + dfk + fs                               # strut force minus its static part ms g
 
+    def dynamic_tire_load(xr, xu):
+        d = kt * (xr - xu)
+        return np.maximum(d, -w_tire) if tire_unilateral else d   # tire force minus (ms + mu) g
+
     def rhs(t, y):
         counter[0] += 1
         xs, vs, xu, vu = y[:n], y[n:2 * n], y[2 * n:3 * n], y[3 * n:]
         df = forces(xu - xs, vu - vs)
         xr = float(road(np.array([t]))[0])
-        return np.concatenate([vs, df / ms, vu, (-df + kt * (xr - xu)) / mu])
+        return np.concatenate([vs, df / ms, vu, (-df + dynamic_tire_load(xr, xu)) / mu])
 
     n_steps = int(round(duration / dt))
     t_samples = np.arange(n_steps) * dt
@@ -187,7 +195,7 @@ def simulate_reference(designs: Sequence[RefStrut], road: Callable[[np.ndarray],
     if np.any(x >= 0.9 * v0 / A2):
         bad = np.nonzero(np.any(x >= 0.9 * v0 / A2, axis=0))[0]
         raise ReferenceInvalid(f"designs {bad.tolist()} compress past 90% of the singular point A1 h0 / A2")
-    dtl = kt * (xr[:, None] - xu)
+    dtl = dynamic_tire_load(xr[:, None], xu)
     srs = xs - xu
     win = t_samples >= settle - 1e-12
     metrics = {

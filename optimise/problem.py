@@ -1,0 +1,197 @@
+"""The suspension design problem of section 4.1 as a pymoo ``Problem``.
+
+Variables x = (d0, dv1, h0) in mm, each in 0.3-1.7 x its Table 1 value. Objectives (minimised):
+f1 = RMS sprung mass acceleration (m/s^2), f2 = RMS dynamic tire load (N). Constraints (G <= 0):
+g1 = peak |SRS| - x_max (m), g2 = number of unclean events (end-stop entries + gas-limit entries
++ 1000 if the rollout diverged). A candidate that diverges gets finite penalty objectives
+(:data:`PENALTY`), never NaN, and is infeasible with a recorded reason.
+
+Evaluation goes through the batched rollouts (:func:`hps_mujoco.rollout.simulate_batch`), split into
+shards over any ``concurrent.futures.Executor`` (a process pool, or ``distributed.Client.get_executor()``).
+Every candidate of a run sees the same road realisation: the road is rebuilt from the settings
+(and its seed) inside each worker, bit-identically.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import Executor
+from dataclasses import asdict, dataclass, field, replace
+from typing import Sequence
+
+import numpy as np
+from pymoo.core.problem import Problem
+
+PENALTY = 1e9          # objective value given to a diverged candidate (finite, dominated by any real one)
+UNSTABLE_EVENTS = 1000  # g2 contribution of a diverged rollout
+INITIAL_DESIGN_MM = (12.0, 8.0, 80.0)
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """Everything that defines an evaluation: road, speed, time, fidelity, constraint, model.
+
+    road: CLI road spec (``iso8608:C`` ...); road_generator / noise_intensity / gq: as ``hps simulate``;
+    speed m/s; duration / settle / dt s; integrator; road_dt s: sampling step of the white-noise
+    road (independent of dt, so that both fidelities see the same realisation); seed: road seed;
+    x_max m: rattle-space limit (the paper prints "0.065 mm"; read as m); polytropic_exponent;
+    end_stops; vehicle masses kg and kt N/m; bounds_factor on the initial design.
+    """
+
+    road: str = "iso8608:C"
+    road_generator: str = "white-noise"
+    noise_intensity: float = 0.5
+    gq: float | None = None
+    speed: float = 10.0
+    duration: float = 22.0
+    settle: float = 2.0
+    dt: float = 1e-3
+    integrator: str = "rk4"
+    road_dt: float = 1e-3
+    seed: int = 0
+    x_max: float = 0.065
+    polytropic_exponent: float = 1.0
+    end_stops: bool = True
+    sprung_mass: float = 8123.5
+    unsprung_mass: float = 1669.5
+    tire_stiffness: float = 2.8e6
+    initial_design_mm: tuple[float, float, float] = INITIAL_DESIGN_MM
+    bounds_factor: tuple[float, float] = (0.3, 1.7)
+
+    def __post_init__(self) -> None:
+        from hps_mujoco.params import ParameterError
+        lo, hi = self.bounds_factor
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+            raise ParameterError(f"bounds_factor = {self.bounds_factor!r} must satisfy 0 < low < high "
+                                 f"(inverted or empty bounds)")
+        if not (np.isfinite(self.x_max) and self.x_max > 0):
+            raise ParameterError(f"x_max = {self.x_max!r} m must be > 0")
+        # build everything once to validate it at the boundary
+        self.rollout_settings()
+        self.road_model()
+        self.vehicle()
+        self.base_strut()
+
+    @property
+    def bounds_mm(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower (3,), upper (3,)) bounds of (d0, dv1, h0) in mm."""
+        x0 = np.asarray(self.initial_design_mm, dtype=float)
+        return self.bounds_factor[0] * x0, self.bounds_factor[1] * x0
+
+    def rollout_settings(self):
+        from hps_mujoco.rollout import RolloutSettings
+        return RolloutSettings(duration=self.duration, settle=self.settle, dt=self.dt, integrator=self.integrator)
+
+    def road_model(self):
+        from hps_mujoco.roads import parse_road
+        return parse_road(self.road, speed=self.speed, duration=self.duration, dt=self.road_dt, seed=self.seed,
+                          generator=self.road_generator, noise_intensity=self.noise_intensity, gq=self.gq,
+                          bump_start=self.settle)
+
+    def vehicle(self):
+        from hps_mujoco.params import QuarterVehicleParams
+        return QuarterVehicleParams(sprung_mass=self.sprung_mass, unsprung_mass=self.unsprung_mass,
+                                    tire_stiffness=self.tire_stiffness)
+
+    def base_strut(self):
+        from hps_mujoco.params import StrutParams
+        return StrutParams(polytropic_exponent=self.polytropic_exponent, end_stops=self.end_stops)
+
+    def at_fidelity(self, dt: float, integrator: str) -> "StudySettings":
+        """The same study (same road realisation) at another time step / integrator."""
+        return replace(self, dt=dt, integrator=integrator)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+EVAL_KEYS = ("rms_sma", "rms_dtl", "rms_srs", "pkpk_sma", "pkpk_dtl", "pkpk_srs", "peak_abs_srs")
+
+
+def evaluate_designs(designs_mm: np.ndarray, settings: StudySettings) -> dict[str, np.ndarray]:
+    """Simulate designs (k, 3) mm in one batch; returns metrics (k,) arrays plus ``stable``,
+    ``end_stop_hits``, ``gas_limit_hits``. Top-level so that it pickles to worker processes."""
+    from hps_mujoco.designs import struts_from_designs
+    from hps_mujoco.rollout import simulate_batch
+
+    designs_mm = np.atleast_2d(np.asarray(designs_mm, dtype=float))
+    struts = struts_from_designs(designs_mm, base=settings.base_strut())
+    res = simulate_batch(struts, settings.road_model(), settings.vehicle(), settings.rollout_settings())
+    out = {k: res.metrics[k] for k in EVAL_KEYS}
+    out.update(stable=res.stable, end_stop_hits=res.end_stop_hits, gas_limit_hits=res.gas_limit_hits,
+               max_compression=res.max_compression, max_extension=res.max_extension)
+    return out
+
+
+def evaluate_parallel(designs_mm: np.ndarray, settings: StudySettings, executor: Executor | None = None,
+                      n_shards: int = 1) -> dict[str, np.ndarray]:
+    """:func:`evaluate_designs` split into ``n_shards`` contiguous shards over ``executor``."""
+    X = np.atleast_2d(np.asarray(designs_mm, dtype=float))
+    n_shards = max(1, min(int(n_shards), len(X)))
+    if executor is None or n_shards == 1:
+        return evaluate_designs(X, settings)
+    shards = np.array_split(X, n_shards)
+    parts = list(executor.map(evaluate_designs, shards, [settings] * n_shards))
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def objectives_and_constraints(ev: dict[str, np.ndarray], x_max: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(F (k, 2), G (k, 2), reason (k,) str) from evaluated metrics; finite everywhere."""
+    stable = np.asarray(ev["stable"], dtype=bool)
+    F = np.column_stack([ev["rms_sma"], ev["rms_dtl"]])
+    F = np.where(stable[:, None] & np.isfinite(F), F, PENALTY)
+    peak = np.where(stable & np.isfinite(ev["peak_abs_srs"]), ev["peak_abs_srs"], PENALTY)
+    events = ev["end_stop_hits"] + ev["gas_limit_hits"] + UNSTABLE_EVENTS * (~stable)
+    G = np.column_stack([peak - x_max, events.astype(float)])
+    reason = np.array([_reason(s, e, g, p, x_max) for s, e, g, p in
+                       zip(stable, ev["end_stop_hits"], ev["gas_limit_hits"], peak)], dtype=object)
+    return F, G, reason
+
+
+def _reason(stable: bool, stops: int, gas: int, peak: float, x_max: float) -> str:
+    parts = []
+    if not stable:
+        return "unstable"
+    if stops:
+        parts.append(f"end stop hit {int(stops)}x")
+    if gas:
+        parts.append(f"gas limit reached {int(gas)}x")
+    if peak > x_max:
+        parts.append(f"peak rattle {peak:.4f} m > x_max {x_max:g} m")
+    return "; ".join(parts)
+
+
+class SuspensionProblem(Problem):
+    """pymoo problem: 3 variables (mm), 2 objectives, 2 inequality constraints (see module doc).
+
+    executor: any concurrent.futures.Executor (None = in-process); n_shards: shards per evaluation
+    (default: one per worker). ``n_evals`` counts simulated designs. The executor is not pickled
+    (so an algorithm holding this problem can be checkpointed); reattach with ``attach_executor``.
+    """
+
+    def __init__(self, settings: StudySettings = StudySettings(), executor: Executor | None = None,
+                 n_shards: int = 1) -> None:
+        lo, hi = settings.bounds_mm
+        super().__init__(n_var=3, n_obj=2, n_ieq_constr=2, xl=lo, xu=hi, vtype=float)
+        self.settings = settings
+        self.executor = executor
+        self.n_shards = n_shards
+        self.n_evals = 0
+
+    def attach_executor(self, executor: Executor | None, n_shards: int = 1) -> None:
+        self.executor = executor
+        self.n_shards = n_shards
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["executor"] = None
+        return state
+
+    def _evaluate(self, x: np.ndarray, out: dict, *args, **kwargs) -> None:
+        ev = evaluate_parallel(x, self.settings, self.executor, self.n_shards)
+        F, G, reason = objectives_and_constraints(ev, self.settings.x_max)
+        self.n_evals += len(x)
+        out["F"] = F
+        out["G"] = G
+        out["reason"] = reason
+        out["metrics"] = np.array([{k: float(ev[k][i]) if np.isfinite(ev[k][i]) else None for k in EVAL_KEYS}
+                                   for i in range(len(x))], dtype=object)
