@@ -109,11 +109,12 @@ def _feasible_front(algorithm) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return X[order], F[order], G[order]
 
 
-def _connect(workers: int, scheduler: str | None, stack: ExitStack) -> tuple[Executor | None, int]:
+def _connect(workers: int, scheduler: str | None, stack: ExitStack,
+             timeout_s: float = 10.0) -> tuple[Executor | None, int]:
     if scheduler:
         try:
             from distributed import Client
-            client = stack.enter_context(Client(scheduler, timeout="10s"))
+            client = stack.enter_context(Client(scheduler, timeout=f"{timeout_s}s"))
         except Exception as e:  # noqa: BLE001 - any failure to connect is a usage error here
             raise ParameterError(f"cannot reach the dask scheduler at {scheduler!r}: {type(e).__name__}: {e}") from None
         n = max(1, sum(client.nthreads().values()))
@@ -141,12 +142,12 @@ def load_checkpoint(path: Path) -> dict:
 
 def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, scheduler: str | None = None,
               resume: bool = False, progress: Callable[[int, int, dict], None] | None = None,
-              executor: Executor | None = None) -> dict:
+              executor: Executor | None = None, connect_timeout_s: float = 10.0) -> dict:
     """Run (or resume) a study, writing the outputs listed in the module docstring to ``out_dir``.
 
     workers: process-pool size (1 = in-process); scheduler: a dask scheduler address instead;
     executor: use this Executor instead of either; progress(gen, gens, log_row) after every
-    generation. Returns a summary dict (paths, front size, final hypervolume, timings).
+    generation; connect_timeout_s: how long to try reaching the scheduler. Returns a summary dict (paths, front size, final hypervolume, timings).
     """
     import time
 
@@ -169,7 +170,7 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
         if executor is not None:
             ex, n_shards = executor, max(1, workers)
         else:
-            ex, n_shards = _connect(workers, scheduler, stack)
+            ex, n_shards = _connect(workers, scheduler, stack, connect_timeout_s)
         out.mkdir(parents=True, exist_ok=True)
         if resume:
             algorithm, log, F_init = ck["algorithm"], ck["log"], ck["initial_objectives"]
