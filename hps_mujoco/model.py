@@ -27,6 +27,14 @@ INTEGRATORS = {
 }
 COPY_SPACING_M = 3.0  # lateral spacing of the copies in a batch, m (visual only)
 
+# Pipeline stages the plate model does not use (no contacts, constraints, actuators or joint
+# damping). Skipping them halves the cost of mj_step for a batch (measured: 40 -> 20 us for
+# 50 copies with Euler). Sensors are only needed for RK4, whose final qacc is not the
+# acceleration at the start of the step; the rollout reads qacc otherwise.
+_D = mujoco.mjtDisableBit
+PLATE_DISABLE = (_D.mjDSBL_CONSTRAINT | _D.mjDSBL_CONTACT | _D.mjDSBL_EULERDAMP | _D.mjDSBL_ACTUATION
+                 | _D.mjDSBL_REFSAFE | _D.mjDSBL_FILTERPARENT | _D.mjDSBL_MIDPHASE)
+
 
 def mjcf_path(name: str) -> Path:
     """Absolute path of a file shipped in the ``mjcf`` package directory."""
@@ -96,7 +104,8 @@ def build_plate_batch(vehicles: Sequence[QuarterVehicleParams], dt: float = 1e-3
                       integrator: str = "rk4") -> tuple[mujoco.MjModel, PlateBatchLayout]:
     """Compile N = len(vehicles) quarter vehicles on actuated plates into one model.
 
-    Returns the model (gravity from the first vehicle, time step ``dt`` s) and its layout.
+    Returns the model (gravity from the first vehicle, time step ``dt`` s) and its layout. Unused
+    pipeline stages are disabled (:data:`PLATE_DISABLE`); sensors run only with RK4.
     """
     if len(vehicles) == 0:
         raise ParameterError("a batch needs at least one candidate (n >= 1)")
@@ -107,6 +116,7 @@ def build_plate_batch(vehicles: Sequence[QuarterVehicleParams], dt: float = 1e-3
     scene.option.timestep = check_timestep(dt)
     scene.option.integrator = check_integrator(integrator)
     scene.option.gravity = [0.0, 0.0, -g]
+    scene.option.disableflags = PLATE_DISABLE | (0 if integrator == "rk4" else _D.mjDSBL_SENSOR)
     for i, vehicle in enumerate(vehicles):
         frame = scene.worldbody.add_frame(pos=[COPY_SPACING_M * i, 0.0, 0.0])
         scene.attach(_plate_unit(vehicle), frame=frame, prefix=copy_prefix(i))

@@ -7,8 +7,8 @@ metrics as it goes, so memory stays bounded unless full traces are requested.
 
 Timing: the sample k of every signal is at t_k = k dt: the state before step k, the sensors MuJoCo
 evaluated from it (also for RK4, whose final ``qacc`` is not the acceleration at t_k), and the
-road under it. Metrics cover t_k >= settle. Sprung mass acceleration comes from an accelerometer
-site on the body (reading minus g).
+road under it. Metrics cover t_k >= settle. Sprung mass acceleration is ``qacc`` (Euler,
+implicitfast) or the body accelerometer's reading minus g (RK4).
 """
 
 from __future__ import annotations
@@ -217,9 +217,15 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     chunk = max(1, min(int(s.chunk_steps), n_steps))
     buf_q = np.empty((chunk, model.nq))
     buf_v = np.empty((chunk, model.nv))
-    buf_a = np.empty((chunk, model.nsensordata))
-    qpos, qvel, sensordata = data.qpos, data.qvel, data.sensordata
-    gravity = vehicles[0].gravity
+    # sprung mass acceleration at t_k: MuJoCo's qacc after an Euler/implicitfast step is the one
+    # computed from the state at t_k; after RK4 it is not, so RK4 reads the body accelerometer
+    # (sensors are evaluated at t_k) and subtracts g (it reads proper acceleration).
+    if s.integrator == "rk4":
+        acc_source, acc_index, acc_offset = data.sensordata, lay.accelerometer_z, vehicles[0].gravity
+    else:
+        acc_source, acc_index, acc_offset = data.qacc, lay.sprung_dof, 0.0
+    buf_a = np.empty((chunk, acc_source.shape[0]))
+    qpos, qvel = data.qpos, data.qvel
     step = mujoco.mj_step
 
     stats = {k: RunningStats(n) for k in ("sma", "dtl", "srs")}
@@ -242,7 +248,7 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
         q, v, a = buf_q[:rows], buf_v[:rows], buf_a[:rows]
         xs, xu, xr = q[:, lay.sprung_qpos], q[:, lay.unsprung_qpos], q[:, lay.road_qpos]
         vs, vu = v[:, lay.sprung_dof], v[:, lay.unsprung_dof]
-        sma = a[:, lay.accelerometer_z] - gravity    # accelerometer reads proper acceleration
+        sma = a[:, acc_index] - acc_offset
         srs = xs - xu
         x = rest - srs                               # compression
         xdot = vu - vs
@@ -290,7 +296,7 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
             buf_q[j] = qpos
             buf_v[j] = qvel
             step(model, data)
-            buf_a[j] = sensordata     # sensors are evaluated at t_k, before the integration
+            buf_a[j] = acc_source
             j += 1
             if j == chunk or k == n_steps - 1:
                 reduce(k0, j)

@@ -328,6 +328,8 @@ class IMOPSO(Algorithm):
         max_velocity_rate: float = 0.5,
         boundary_velocity: float = -1.0,
         constriction: bool = False,
+        velocity_decay: float = 0.0,
+        velocity_floor: float = 0.01,
         random_factors: Literal["dimension", "particle"] = "particle",
         leader_x: float = 10.0,
         truncation_power: float = 3.0,
@@ -358,6 +360,8 @@ class IMOPSO(Algorithm):
         self.max_velocity_rate = max_velocity_rate
         self.boundary_velocity = boundary_velocity
         self.constriction = constriction
+        self.velocity_decay = velocity_decay
+        self.velocity_floor = velocity_floor
         self.random_factors = random_factors
         self.leader_x = leader_x
         self.truncation_power = truncation_power
@@ -494,13 +498,17 @@ class IMOPSO(Algorithm):
         r1 = rng.random(shape)
         r2 = rng.random(shape)
         V = self.w * self.V + c1[:, None] * r1 * (self.pbest_X - self.X) + c2[:, None] * r2 * (L - self.X)
-        if self.constriction:
+        if self.constriction is True or (self.constriction == "exploit" and self.f_diff < self.delta_w):
             phi_c = c1 + c2
             chi = np.ones(n)
             big = phi_c > 4.0
             chi[big] = 2.0 / np.abs(2.0 - phi_c[big] - np.sqrt(phi_c[big] ** 2 - 4.0 * phi_c[big]))
             V = chi[:, None] * V
-        V = np.clip(V, -self.v_max, self.v_max)
+        v_max = self.v_max
+        if self.velocity_decay > 0.0:
+            tau = min(max(t / self.t_max, 0.0), 1.0)
+            v_max = v_max * max(self.velocity_floor, (1.0 - tau) ** self.velocity_decay)
+        V = np.clip(V, -v_max, v_max)
         Xn = self.X + V
         low, high = Xn < self.xl, Xn > self.xu
         out = low | high
