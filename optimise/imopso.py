@@ -328,6 +328,7 @@ class IMOPSO(Algorithm):
         max_velocity_rate: float = 0.5,
         boundary_velocity: float = -1.0,
         constriction: bool = False,
+        distance_ref: float | None = None,
         velocity_decay: float = 0.0,
         velocity_floor: float = 0.01,
         random_factors: Literal["dimension", "particle"] = "particle",
@@ -360,6 +361,7 @@ class IMOPSO(Algorithm):
         self.max_velocity_rate = max_velocity_rate
         self.boundary_velocity = boundary_velocity
         self.constriction = constriction
+        self.distance_ref = distance_ref
         self.velocity_decay = velocity_decay
         self.velocity_floor = velocity_floor
         self.random_factors = random_factors
@@ -485,6 +487,9 @@ class IMOPSO(Algorithm):
             diag = float(np.linalg.norm(self.xu - self.xl))
             d_p = np.linalg.norm(self.X - self.pbest_X, axis=1) / diag
             d_g = np.linalg.norm(self.X - L, axis=1) / diag
+            if self.distance_ref is not None:
+                d_p = np.log(np.maximum(d_p, 1e-300) / self.distance_ref)
+                d_g = np.log(np.maximum(d_g, 1e-300) / self.distance_ref)
             c1, c2 = flight_coefficients(
                 d_p, d_g, phi, self.a1, self.a2, self.b1, self.b2, self.gamma_c, self.coefficient_shift
             )

@@ -101,10 +101,12 @@ def test_damping_is_quadratic_with_check_valve_asymmetry(design):
 
 
 def test_damping_table1_value():
-    """Table 1: k_comp = 850 * 0.0106814^3 / (2 (0.65 * 1.63363e-4)^2) ~ 4.593e4 N s^2/m^2."""
+    """Table 1 by hand: dA = pi/4 (0.19^2 - 0.15^2) = 0.0106814 m^2, Cs As + Cd Ad = 1.061858e-4 m^2,
+    Cs As = 7.351327e-5 m^2: k_comp = 850 dA^3 / (2 * 1.061858e-4^2) = 4.59348e4 N s^2/m^2 and
+    k_reb = 9.58393e4 N s^2/m^2 (ratio 2.0864)."""
     c = coeffs(StrutParams())
-    assert damping_force(np.array([1.0]), c)[0] == pytest.approx(4.5930e4, rel=2e-4)
-    assert -damping_force(np.array([-1.0]), c)[0] == pytest.approx(9.5832e4, rel=2e-4)
+    assert damping_force(np.array([1.0]), c)[0] == pytest.approx(4.59348e4, rel=1e-5)
+    assert -damping_force(np.array([-1.0]), c)[0] == pytest.approx(9.58393e4, rel=1e-5)
 
 
 def test_damping_sign_opposes_motion_and_dv1_only_acts_in_compression():
@@ -121,16 +123,18 @@ def test_force_continuous_at_zero_velocity():
     c = coeffs(*[StrutParams().with_design(*d) for d in DESIGNS])
     x = np.linspace(-0.05, 0.02, 5)[:, None] * np.ones((1, len(DESIGNS)))
     f0 = strut_force(x, np.zeros_like(x), c)
+    k_max = 1.2e7    # largest rebound coefficient of these designs (d0 = 3.6 mm), N s^2/m^2
     for eps in (1e-6, 1e-9, 1e-12):
         fp = strut_force(x, np.full_like(x, eps), c)
         fm = strut_force(x, np.full_like(x, -eps), c)
-        assert np.max(np.abs(fp - f0)) <= 1e6 * eps**2 + 1e-9 * W
-        assert np.max(np.abs(fm - f0)) <= 1e6 * eps**2 + 1e-9 * W
-    # the slope dF/dxdot also vanishes on both sides (C1 in xdot)
+        assert np.max(np.abs(fp - f0)) <= k_max * eps**2 + 1e-12 * W
+        assert np.max(np.abs(fm - f0)) <= k_max * eps**2 + 1e-12 * W
+    # the slope dF/dxdot = 2 k |xdot| also vanishes on both sides (C1 in xdot): at 1e-7 m/s it is
+    # below 2 k_max 1e-7 = 2.4 N s/m, against ~1e5-1e6 N s/m at working speeds
     eps = 1e-7
     slope_p = (strut_force(x, np.full_like(x, eps), c) - f0) / eps
     slope_m = (f0 - strut_force(x, np.full_like(x, -eps), c)) / eps
-    assert np.max(np.abs(slope_p)) < 1e-1 and np.max(np.abs(slope_m)) < 1e-1
+    assert np.max(np.abs(slope_p)) < 2 * k_max * eps + 1e-3 and np.max(np.abs(slope_m)) < 2 * k_max * eps + 1e-3
 
 
 # --- singularity and robustness ---------------------------------------------------------------
