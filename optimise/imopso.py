@@ -327,10 +327,7 @@ class IMOPSO(Algorithm):
         coefficient_shift: Literal["paper", "opposite"] = "paper",
         max_velocity_rate: float = 0.5,
         boundary_velocity: float = -1.0,
-        constriction: bool = False,
-        distance_ref: float | None = None,
-        velocity_decay: float = 0.0,
-        velocity_floor: float = 0.01,
+        constriction: bool | Literal["exploit"] = False,
         random_factors: Literal["dimension", "particle"] = "particle",
         leader_x: float = 10.0,
         truncation_power: float = 3.0,
@@ -361,9 +358,6 @@ class IMOPSO(Algorithm):
         self.max_velocity_rate = max_velocity_rate
         self.boundary_velocity = boundary_velocity
         self.constriction = constriction
-        self.distance_ref = distance_ref
-        self.velocity_decay = velocity_decay
-        self.velocity_floor = velocity_floor
         self.random_factors = random_factors
         self.leader_x = leader_x
         self.truncation_power = truncation_power
@@ -487,9 +481,6 @@ class IMOPSO(Algorithm):
             diag = float(np.linalg.norm(self.xu - self.xl))
             d_p = np.linalg.norm(self.X - self.pbest_X, axis=1) / diag
             d_g = np.linalg.norm(self.X - L, axis=1) / diag
-            if self.distance_ref is not None:
-                d_p = np.log(np.maximum(d_p, 1e-300) / self.distance_ref)
-                d_g = np.log(np.maximum(d_g, 1e-300) / self.distance_ref)
             c1, c2 = flight_coefficients(
                 d_p, d_g, phi, self.a1, self.a2, self.b1, self.b2, self.gamma_c, self.coefficient_shift
             )
@@ -509,11 +500,7 @@ class IMOPSO(Algorithm):
             big = phi_c > 4.0
             chi[big] = 2.0 / np.abs(2.0 - phi_c[big] - np.sqrt(phi_c[big] ** 2 - 4.0 * phi_c[big]))
             V = chi[:, None] * V
-        v_max = self.v_max
-        if self.velocity_decay > 0.0:
-            tau = min(max(t / self.t_max, 0.0), 1.0)
-            v_max = v_max * max(self.velocity_floor, (1.0 - tau) ** self.velocity_decay)
-        V = np.clip(V, -v_max, v_max)
+        V = np.clip(V, -self.v_max, self.v_max)
         Xn = self.X + V
         low, high = Xn < self.xl, Xn > self.xu
         out = low | high

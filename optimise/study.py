@@ -12,7 +12,8 @@ and every output says which fidelity produced which number.
 Outputs in DIR: ``front.csv`` (d0_mm,dv1_mm,h0_mm,rms_sma,rms_dtl,peak_abs_srs; final fidelity),
 ``front.json`` (the same plus search-fidelity values, constraints and settings), ``selected.json``
 (the 0.7/0.3 weighted and knee designs, and the initial design, with metrics), ``log.csv``
-(generation, evaluations, hypervolume, archive_size, feasible_fraction).
+(generation, evaluations, hypervolume, archive_size, feasible_fraction), ``archive.csv`` (the
+feasible front after every generation at search fidelity: generation, design, rms_sma, rms_dtl).
 """
 
 from __future__ import annotations
@@ -174,6 +175,7 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
         out.mkdir(parents=True, exist_ok=True)
         if resume:
             algorithm, log, F_init = ck["algorithm"], ck["log"], ck["initial_objectives"]
+            history = ck["history"]
             algorithm.problem.attach_executor(ex, n_shards)
         else:
             problem = SuspensionProblem(config.search, executor=ex, n_shards=n_shards)
@@ -182,7 +184,7 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
             F_init = F_init[0]
             algorithm = make_algorithm(config.algorithm, config.pop)
             algorithm.setup(problem, termination=("n_gen", config.gens), seed=config.seed, verbose=False)
-            log = []
+            log, history = [], []
         while algorithm.has_next():
             algorithm.next()
             X, F, G = _feasible_front(algorithm)
@@ -193,14 +195,19 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
                    "archive_size": int(len(F)),
                    "feasible_fraction": float(np.mean(np.all(pop_G <= 0, axis=1)))}
             log.append(row)
+            history.append(np.column_stack([np.full(len(F), len(log)), X, F]))
             blob = pickle.dumps({"version": CHECKPOINT_VERSION, "config": config.as_dict(), "algorithm": algorithm,
-                                 "log": log, "initial_objectives": F_init}, protocol=pickle.HIGHEST_PROTOCOL)
+                                 "log": log, "history": history, "initial_objectives": F_init}, protocol=pickle.HIGHEST_PROTOCOL)
             atomic_write(ck_path, lambda fh: fh.write(blob), binary=True)
             if progress is not None:
                 progress(len(log), config.gens, row)
         t_search = time.perf_counter() - t_start
         X, F, G = _feasible_front(algorithm)
         summary = _write_outputs(out, config, X, F, G, log, F_init, ex, n_shards)
+        hist = np.vstack(history) if history else np.empty((0, 6))
+        write_columns(out / "archive.csv", {"generation": hist[:, 0].astype(int), "d0_mm": hist[:, 1],
+                                            "dv1_mm": hist[:, 2], "h0_mm": hist[:, 3],
+                                            "rms_sma": hist[:, 4], "rms_dtl": hist[:, 5]})
     summary.update(search_seconds=t_search, total_seconds=time.perf_counter() - t_start)
     return summary
 
