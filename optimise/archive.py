@@ -132,7 +132,7 @@ class GridArchive:
         n_div: int = 30,
         leader_x: float = 10.0,
         truncation_power: float = 3.0,
-        regrid: Literal["outside", "always"] = "always",
+        regrid: Literal["outside", "always"] = "outside",
         keep_extremes: bool = True,
         within_cube: Literal["random", "nearest"] = "nearest",
     ) -> None:

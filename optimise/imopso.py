@@ -331,7 +331,7 @@ class IMOPSO(Algorithm):
         random_factors: Literal["dimension", "particle"] = "particle",
         leader_x: float = 10.0,
         truncation_power: float = 3.0,
-        regrid: Literal["outside", "always"] = "always",
+        regrid: Literal["outside", "always"] = "outside",
         keep_extremes: bool = True,
         within_cube: Literal["random", "nearest"] = "nearest",
         sampling: Sampling | None = None,

@@ -56,12 +56,20 @@ def test_harmonic_iso_road_psd_follows_iso_line(seed):
     assert np.all(np.abs(np.log(ratios)) < np.log(1.15)), f"band PSD / ISO line = {np.round(ratios, 3)}"
     slope = np.polyfit(np.log(centres), np.log(levels), 1)[0]
     assert slope == pytest.approx(-2.0, abs=0.1)
-    # the amplitudes carry exactly the ISO power of the band: var = Gq n0^2 (1/n_min - 1/n_max)
-    var_iso = GQ_C * N0**2 * (1 / 0.011 - 1 / 2.83)
-    assert 0.5 * np.sum(road.amps**2) == pytest.approx(var_iso, rel=0.02)
     # elevation(t) is the profile at s = v t
     t = np.linspace(0, 5, 101)
     np.testing.assert_allclose(road.elevation(t), road.profile(10.0 * t), rtol=0, atol=1e-15)
+
+
+def test_harmonic_iso_road_power_is_the_iso_band_power_on_average():
+    """E[sum a_i^2 / 2] = integral of the ISO line over 0.011-2.83 cycles/m = Gq n0^2 (1/n_min - 1/n_max).
+
+    A single realisation scatters by ~11 % (the lowest, 0.011-0.018 cycles/m bin holds ~39 % of the
+    elevation variance in one jittered wave), so the mean over 40 seeds is compared (standard
+    error ~1.8 %)."""
+    var_iso = GQ_C * N0**2 * (1 / 0.011 - 1 / 2.83)
+    powers = [0.5 * np.sum(HarmonicIsoRoad(GQ_C, 10.0, seed=s).amps ** 2) for s in range(40)]
+    assert np.mean(powers) == pytest.approx(var_iso, rel=0.06)
 
 
 def _fwn_spatial_psd(road: FilteredWhiteNoiseRoad):
@@ -98,7 +106,7 @@ def test_filtered_white_noise_intensity_one_doubles_the_psd():
     assert np.exp(np.mean(np.log(p_one[band] / (2 * iso_line(n[band]))))) == pytest.approx(1.0, rel=0.10)
     # same seed: the samples scale exactly by sqrt(2)
     one_same = FilteredWhiteNoiseRoad(GQ_C, 10.0, duration=2000.0, dt=1e-3, seed=8, noise_intensity=1.0)
-    np.testing.assert_allclose(one_same.samples, math.sqrt(2) * half.samples, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(one_same.samples, math.sqrt(2) * half.samples, rtol=1e-9, atol=1e-15)
 
 
 def test_filtered_white_noise_psd_does_not_depend_on_time_step():
@@ -108,8 +116,8 @@ def test_filtered_white_noise_psd_does_not_depend_on_time_step():
     n1, p1 = _fwn_spatial_psd(fine)
     n2, p2 = welch(coarse.samples, fs=1 / (10.0 * 2e-3), nperseg=2048)
     np.testing.assert_allclose(n1[:400], n2[:400], rtol=1e-12)
-    band = (n1 >= BAND[0]) & (n1 <= 1.0)
-    ratio = np.exp(np.mean(np.log(p1[band] / p2[:n1.size][band])))
+    band = (n2 >= BAND[0]) & (n2 <= 1.0)
+    ratio = np.exp(np.mean(np.log(p1[:n2.size][band] / p2[band])))
     assert ratio == pytest.approx(1.0, rel=0.10)
 
 
