@@ -138,6 +138,18 @@ def build_parser() -> argparse.ArgumentParser:
     ba.add_argument("--json", action="store_true")
     ba.set_defaults(func=cmd_benchmark_algorithms)
 
+    rep = sub.add_parser("reproduce", help="the paper's whole pipeline: tables, figures, report (the main job)")
+    rep.add_argument("--profile", choices=("quick", "paper"), default="quick",
+                     help="quick (minutes, committed calibration) or paper (the paper's sizes, refits)")
+    rep.add_argument("--out", type=Path, default=Path("results/reproduce"), help="output folder (results/reproduce)")
+    rep.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    rep.add_argument("--rerun", type=Path, default=None, help="also save a rerun recording (.rrd)")
+    rep.set_defaults(func=cmd_reproduce)
+
+    cal = sub.add_parser("calibrate", help="fit r and the road roughness to the paper's initial columns")
+    cal.add_argument("--out", type=Path, default=None, help="write the result JSON here (default: print it)")
+    cal.set_defaults(func=cmd_calibrate)
+
     bench = sub.add_parser("bench", help="microseconds per candidate-step: batched vs naive vs no-callback floor")
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.add_argument("--steps", type=int, default=2000, help="steps per measurement (2000)")
@@ -337,6 +349,57 @@ def cmd_benchmark_algorithms(a: argparse.Namespace) -> int:
             raise ParameterError(f"{name} = {v} must be >= {lo}")
     result = run_table2(n_runs=a.runs, n_gen=a.gens, pop_size=a.pop, n_var=a.dim, seed=a.seed)
     print(dumps(result) if a.json else format_table2(result))
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+# reproduce / calibrate
+
+def cmd_reproduce(a: argparse.Namespace) -> int:
+    import os
+    import time
+    from optimise.paper import PROFILES, run_reproduction
+    from .output import check_writable
+
+    workers = a.workers if a.workers is not None else (os.cpu_count() or 1)
+    if workers < 1:
+        raise ParameterError(f"--workers = {workers} must be >= 1")
+    if a.rerun is not None:
+        check_writable(a.rerun, (".rrd",), "--rerun")
+    if a.out.exists() and not a.out.is_dir():
+        raise ParameterError(f"--out {str(a.out)!r} exists and is not a folder")
+    a.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+
+    def say(msg: str) -> None:
+        print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
+    data = run_reproduction(PROFILES[a.profile], a.out, progress=say, workers=workers)
+    say("writing figures and report ...")
+    from viz.report import write_report
+    write_report(data, a.out)
+    if a.rerun is not None:
+        try:
+            from viz.rerun_log import record_reproduction
+        except ImportError:
+            raise ParameterError("--rerun: rerun logging is not available in this build") from None
+        record_reproduction(a.rerun, data)
+    print(f"report: {a.out / 'report.md'} ({time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+def cmd_calibrate(a: argparse.Namespace) -> int:
+    from .calibration import calibrate
+    from .output import check_writable, dumps, write_json
+
+    if a.out is not None:
+        check_writable(a.out, (".json",), "--out")
+    res = calibrate(progress=lambda msg: print(msg, file=sys.stderr, flush=True))
+    if a.out is not None:
+        write_json(a.out, res.to_dict())
+        print(f"r = {res.r:.4f}, Gq = {res.gq:.4g} m^3, mean |rel. diff.| {res.mean_abs_relative_difference:.2%}, "
+              f"max {res.max_abs_relative_difference:.2%}; written to {a.out}")
+    else:
+        print(dumps(res.to_dict()))
     return 0
 
 

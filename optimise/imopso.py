@@ -327,7 +327,8 @@ class IMOPSO(Algorithm):
         coefficient_shift: Literal["paper", "opposite"] = "paper",
         max_velocity_rate: float = 0.5,
         boundary_velocity: float = -1.0,
-        constriction: bool | Literal["exploit"] = False,
+        constriction: bool | Literal["exploit", "anneal"] = False,
+        anneal_power: float = 1.0,
         random_factors: Literal["dimension", "particle"] = "particle",
         leader_x: float = 10.0,
         truncation_power: float = 3.0,
@@ -358,6 +359,7 @@ class IMOPSO(Algorithm):
         self.max_velocity_rate = max_velocity_rate
         self.boundary_velocity = boundary_velocity
         self.constriction = constriction
+        self.anneal_power = anneal_power
         self.random_factors = random_factors
         self.leader_x = leader_x
         self.truncation_power = truncation_power
@@ -494,11 +496,16 @@ class IMOPSO(Algorithm):
         r1 = rng.random(shape)
         r2 = rng.random(shape)
         V = self.w * self.V + c1[:, None] * r1 * (self.pbest_X - self.X) + c2[:, None] * r2 * (L - self.X)
-        if self.constriction is True or (self.constriction == "exploit" and self.f_diff < self.delta_w):
+        if self.constriction:
             phi_c = c1 + c2
             chi = np.ones(n)
             big = phi_c > 4.0
             chi[big] = 2.0 / np.abs(2.0 - phi_c[big] - np.sqrt(phi_c[big] ** 2 - 4.0 * phi_c[big]))
+            if self.constriction == "anneal":
+                lam = min(max(t / self.t_max, 0.0), 1.0) ** self.anneal_power
+                chi = 1.0 - lam * (1.0 - chi)
+            elif self.constriction == "exploit" and self.f_diff >= self.delta_w:
+                chi[:] = 1.0
             V = chi[:, None] * V
         V = np.clip(V, -self.v_max, self.v_max)
         Xn = self.X + V
