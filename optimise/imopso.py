@@ -63,17 +63,26 @@ this is the non-uniform mutation of the MATLAB MOPSO of Yarpiz that eq. 25 is ta
 mutation acts on the new position before it is evaluated, so a generation costs ``pop_size``
 evaluations.
 
-Further design choices (not in the paper, kept explicit):
-    * velocity clamping to ``max_velocity_rate * (xu - xl)`` per dimension (0.5 by default);
+Further design choices (not in the paper, kept explicit; chosen with ``optimise/bench_zdt.py``):
+    * ``random_factors="particle"``: r1 and r2 are drawn once per particle and generation (as in
+      jMetal's SMPSO) instead of once per dimension (Coello).  With per-dimension factors the swarm
+      only reached HV 0.86 / 0.53 / 1.30 on ZDT1/2/3, with per-particle factors it beats NSGA-II.
+    * velocity clamping to ``max_velocity_rate * (xu - xl)`` per dimension (0.5, as SMPSO);
     * boundary handling: clip the position, multiply the offending velocity component by
       ``boundary_velocity`` (-1 = reverse, as Coello; 0 = stop);
-    * the archive recomputes its grid at every update and never truncates the extreme members
-      (see ``optimise.archive``);
-    * ``constriction``: optionally scale the velocity by Clerc's constriction factor
-      chi = 2 / |2 - phi - sqrt(phi^2 - 4 phi)| for phi = c1 + c2 > 4 (as SMPSO does).  The paper's
-      coefficients give c1 + c2 ~ 4.0-5.0, which makes an unconstricted swarm oscillate with
-      growing amplitude: only the velocity clamp then bounds it.
-    * The algorithm state is made of NumPy arrays, a pymoo Population and a NumPy Generator, so the
+    * archive (``optimise.archive.GridArchive``): truncation roulette weight ``n_i ** 3`` and, inside
+      the chosen cube, removal of the member closest to its nearest neighbour instead of a random
+      one; the per-objective extreme members are never truncated;
+    * no constriction by default.  The paper's coefficients give c1 + c2 ~ 4.2-4.8, outside the
+      stable region of PSO for every w in [0.3, 0.9]: the swarm does not contract, only the velocity
+      clamp bounds it.  Combined with the "paper" inertia rule (high diversity -> high w) this keeps
+      the swarm exploring, which is what finds the ZDT fronts (their optimum lies on the box bound,
+      where clipping puts particles exactly) but limits the final accuracy on interior optima
+      (DTLZ2, Griewank).  ``constriction=True`` scales the velocity by Clerc's factor
+      chi = 2 / |2 - phi - sqrt(phi^2 - 4 phi)|, phi = c1 + c2 > 4 (as SMPSO) and converges
+      precisely on interior optima, at the cost of ZDT3/ZDT4; ``constriction="anneal"`` blends it in
+      over the run, chi_eff = 1 - (t/t_max)^anneal_power (1 - chi).
+    * The algorithm state is made of NumPy arrays, pymoo Populations and a NumPy Generator, so the
       whole object pickles; pickling after a generation and continuing reproduces the run exactly.
 """
 
@@ -295,8 +304,11 @@ class IMOPSO(Algorithm):
         coefficient_shift: "paper" or "opposite", see ``flight_coefficients``.
         max_velocity_rate: velocity clamp as a fraction of the box width.
         boundary_velocity: factor applied to a velocity component whose position hit a bound.
-        constriction: apply Clerc's constriction factor when c1 + c2 > 4.
-        leader_x, truncation_power, regrid, keep_extremes: archive settings (``GridArchive``).
+        constriction: False, True (Clerc's factor when c1 + c2 > 4) or "anneal" (blended in over
+            the run with exponent ``anneal_power``).
+        random_factors: "particle" (r1, r2 per particle) or "dimension" (per dimension, Coello).
+        leader_x, truncation_power, regrid, keep_extremes, within_cube: archive settings
+            (``GridArchive``).
         sampling: initial swarm sampling (uniform in the box by default).
     """
 
@@ -327,7 +339,7 @@ class IMOPSO(Algorithm):
         coefficient_shift: Literal["paper", "opposite"] = "paper",
         max_velocity_rate: float = 0.5,
         boundary_velocity: float = -1.0,
-        constriction: bool | Literal["exploit", "anneal"] = False,
+        constriction: bool | Literal["anneal"] = False,
         anneal_power: float = 1.0,
         random_factors: Literal["dimension", "particle"] = "particle",
         leader_x: float = 10.0,
@@ -504,8 +516,6 @@ class IMOPSO(Algorithm):
             if self.constriction == "anneal":
                 lam = min(max(t / self.t_max, 0.0), 1.0) ** self.anneal_power
                 chi = 1.0 - lam * (1.0 - chi)
-            elif self.constriction == "exploit" and self.f_diff >= self.delta_w:
-                chi[:] = 1.0
             V = chi[:, None] * V
         V = np.clip(V, -self.v_max, self.v_max)
         Xn = self.X + V

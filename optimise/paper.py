@@ -54,7 +54,7 @@ class Profile:
     opt_duration: float
     opt_settle: float
     fig7_points: int
-    workers: int | None = None
+    table_duration: float = 22.0   # s of class-C road for Tables 5, Figures 7, 11, 12 (2 s settle)
 
 
 PROFILES = {
@@ -120,7 +120,7 @@ def run_reproduction(profile: Profile, out_dir: str | Path, progress: Callable[[
     search = StudySettings(gq=cal.gq, noise_intensity=cal.noise_intensity, polytropic_exponent=cal.r,
                            end_stops=False, duration=profile.opt_duration, settle=profile.opt_settle,
                            dt=1e-3, integrator="euler")
-    final = replace(search, duration=CLASS_C_DURATION, settle=CLASS_C_SETTLE, integrator="rk4")
+    final = replace(search, duration=profile.table_duration, settle=CLASS_C_SETTLE, integrator="rk4")
     studies = {}
     for algo in ("imopso", "nsga2"):
         s = time.perf_counter()
@@ -154,10 +154,10 @@ def run_reproduction(profile: Profile, out_dir: str | Path, progress: Callable[[
     # Tables 5 and 6 with traces (Figures 11-13)
     s = time.perf_counter()
     say("Tables 5 and 6: class-C road and bump ...")
-    road_c = FilteredWhiteNoiseRoad(gq=cal.gq, speed=10.0, duration=CLASS_C_DURATION, dt=1e-3, seed=0,
+    road_c = FilteredWhiteNoiseRoad(gq=cal.gq, speed=10.0, duration=profile.table_duration, dt=1e-3, seed=0,
                                     noise_intensity=cal.noise_intensity)
-    res_c = simulate_batch(struts, road_c, vehicle, RolloutSettings(duration=CLASS_C_DURATION, settle=CLASS_C_SETTLE),
-                           traces=True)
+    table_settings = RolloutSettings(duration=profile.table_duration, settle=CLASS_C_SETTLE)
+    res_c = simulate_batch(struts, road_c, vehicle, table_settings, traces=True)
     res_b = simulate_batch(struts, BumpRoad(start_time=BUMP_START), vehicle,
                            RolloutSettings(duration=BUMP_START + BUMP_WINDOW, settle=BUMP_START), traces=True)
     lap("tables56", s)
@@ -186,11 +186,15 @@ def run_reproduction(profile: Profile, out_dir: str | Path, progress: Callable[[
     s = time.perf_counter()
     say("figure data ...")
     load = vehicle.static_strut_load
-    fig3 = {"initial": _cycle(base, load)}
-    fig10 = {k: _cycle(st, load) for k, st in zip(names, struts) if k in ("initial", "imopso", "nsga2")}
+    # Figures 3 and 10: a 30 mm stroke at the frequency that gives a 1 m/s peak velocity, so that the
+    # damping branch is visible beside the gas spring (at the bench's 1 Hz it is a few kN)
+    f_char = 1.0 / (2 * math.pi * 0.03)
+    fig3 = {"initial": _cycle(base, load, frequency=f_char)}
+    fig10 = {k: _cycle(st, load, frequency=f_char) for k, st in zip(names, struts)
+             if k in ("initial", "imopso", "nsga2", "paper_imopso_design")}
     fig4b = _bench_loop(base, load)
     fig6 = _force_sweeps(base, load)
-    fig7 = _metric_sweeps(base, vehicle, road_c, profile.fig7_points)
+    fig7 = _metric_sweeps(base, vehicle, road_c, profile.fig7_points, table_settings)
     from scipy.signal import welch
     tr = res_c.traces
     w0 = int(CLASS_C_SETTLE / 1e-3)
@@ -272,7 +276,7 @@ def _force_sweeps(base: StrutParams, load: float) -> dict:
     return out
 
 
-def _metric_sweeps(base: StrutParams, vehicle: QuarterVehicleParams, road, n: int) -> dict:
+def _metric_sweeps(base: StrutParams, vehicle: QuarterVehicleParams, road, n: int, settings: RolloutSettings) -> dict:
     factors = np.linspace(0.3, 1.7, n)
     struts, keys = [], []
     for p, field_ in (("d0", "orifice_diameter"), ("dv1", "valve_diameter"), ("h0", "gas_height")):
@@ -280,7 +284,7 @@ def _metric_sweeps(base: StrutParams, vehicle: QuarterVehicleParams, road, n: in
             struts.append(replace(base, **{field_: getattr(base, field_) * f}))
             keys.append(p)
     struts.append(base)
-    res = simulate_batch(struts, road, vehicle, RolloutSettings(duration=CLASS_C_DURATION, settle=CLASS_C_SETTLE))
+    res = simulate_batch(struts, road, vehicle, settings)
     ref = {m: res.metrics[f"rms_{m}"][-1] for m in ("sma", "dtl", "srs")}
     out = {}
     for j, p in enumerate(("d0", "dv1", "h0")):

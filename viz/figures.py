@@ -36,23 +36,30 @@ def _style(key: str) -> dict:
 
 def strut_characteristics(curves: Mapping[str, Mapping[str, np.ndarray]], path: str | Path, title: str,
                           parts: bool = True) -> Path:
-    """Figures 3 / 10: strut force against velocity and against displacement over a sinusoidal stroke.
+    """Figures 3 / 10: (a) damping force against velocity, (b) gas spring force against compression,
+    (c) total force against velocity, over one sinusoidal stroke, one colour per design.
 
-    curves: name -> {"x" m, "xdot" m/s, "damping" N, "gas" N, "total" N} (arrays of one cycle).
-    parts: also draw the damping and gas parts (Figure 3); False draws the totals only (Figure 10).
+    curves: name -> {"x" m, "xdot" m/s, "damping" N, "gas" N, "total" N} (arrays of one cycle);
+    parts=False draws only panel (c).
     """
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    n = 3 if parts else 1
+    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 4.3), squeeze=False)
+    axes = axes[0]
     for name, c in curves.items():
         st = _style(name)
-        a.plot(c["xdot"], c["total"] / 1e3, lw=2, **st)
-        b.plot(c["x"] * 1e3, c["total"] / 1e3, lw=2, **st)
         if parts:
-            a.plot(c["xdot"], c["damping"] / 1e3, "--", color=st["color"], label=f"{st['label']}: damping force")
-            a.plot(c["xdot"], c["gas"] / 1e3, ":", color=st["color"], label=f"{st['label']}: gas spring force")
-            b.plot(c["x"] * 1e3, c["gas"] / 1e3, ":", color=st["color"], label=f"{st['label']}: gas spring force")
-    a.set(xlabel="strut velocity xdot [m/s] (> 0: compression)", ylabel="force [kN]", title="force - velocity")
-    b.set(xlabel="strut compression x [mm]", ylabel="force [kN]", title="force - displacement")
-    for ax in (a, b):
+            order = np.argsort(c["xdot"])
+            axes[0].plot(c["xdot"][order], c["damping"][order] / 1e3, lw=2, **st)
+            order = np.argsort(c["x"])
+            axes[1].plot(c["x"][order] * 1e3, c["gas"][order] / 1e3, lw=2, **st)
+        axes[-1].plot(c["xdot"], c["total"] / 1e3, lw=2, **st)
+    if parts:
+        axes[0].set(xlabel="strut velocity [m/s] (> 0: compression)", ylabel="damping force Fc [kN]",
+                    title="(a) damping force (eq. 9)")
+        axes[1].set(xlabel="strut compression [mm]", ylabel="gas spring force Fk [kN]", title="(b) gas spring force (eq. 15)")
+    axes[-1].set(xlabel="strut velocity [m/s] (> 0: compression)", ylabel="total force F [kN]",
+                 title=f"({'c' if parts else 'a'}) total force over the stroke (eq. 16)")
+    for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(title)

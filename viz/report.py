@@ -47,7 +47,7 @@ def write_figures(data: dict, out: Path) -> list[Path]:
     F = data["figures"]
     t5 = data["table5"]
     paths = [fg.strut_characteristics(F["fig3"], out / FIGURES[0],
-                                      "Figure 3: strut force characteristics, initial design (30 mm, 1 Hz stroke)")]
+                                      "Figure 3: strut force characteristics, initial design (30 mm stroke, 1 m/s peak velocity)")]
     sim = F["fig4b"]["sim"]
     closed = F["fig4b"]["closed_form"]
     paths.append(fg.bench_loop(sim if sim is not None else closed, closed, out / FIGURES[1]))
@@ -64,8 +64,8 @@ def write_figures(data: dict, out: Path) -> list[Path]:
     paths.append(fg.pareto_fronts(fronts, sel, out / FIGURES[4], paper_points=paper_pts,
                                   initial=(t5["initial"]["ours"]["sma"], t5["initial"]["ours"]["dtl"])))
     paths.append(fg.strut_characteristics(F["fig10"], out / FIGURES[5],
-                                          "Figure 10: strut force before and after optimisation (30 mm, 1 Hz stroke)",
-                                          parts=False))
+                                          "Figure 10: strut force before and after optimisation (30 mm stroke, 1 m/s peak)",
+                                          parts=True))
     paper5 = {k: t5[k]["paper"] for k in t5}
     paths.append(fg.time_histories(F["fig11"]["time"], F["fig11"]["signals"], out / FIGURES[6],
                                    "Figure 11: class-C road at 10 m/s (calibrated roughness)", paper=paper5, stat="RMS"))

@@ -275,7 +275,7 @@ def _read_csv(path: Path) -> dict[str, np.ndarray]:
     return out
 
 
-def _as_columns(data: Any, what: str) -> dict[str, np.ndarray]:
+def _as_columns(data: Any) -> dict[str, np.ndarray]:
     if isinstance(data, (str, Path)):
         return _read_csv(Path(data))
     if isinstance(data, Mapping):
@@ -316,11 +316,11 @@ def log_archive(rec: rr.RecordingStream, archive: Any, log_rows: Any = None, pre
             log_rows = folder / "log.csv"
     elif isinstance(archive, (str, Path)):
         folder = Path(archive).parent
-    arc = _as_columns(archive, "archive")
+    arc = _as_columns(archive)
     missing = {"generation", "rms_sma", "rms_dtl"} - set(arc)
     if arc and missing:
         raise ParameterError(f"archive lacks the columns {', '.join(sorted(missing))}")
-    lg = _as_columns(log_rows, "log") if log_rows is not None else {}
+    lg = _as_columns(log_rows) if log_rows is not None else {}
     if lg and "generation" not in lg:
         raise ParameterError("log lacks the column generation")
 
@@ -328,8 +328,8 @@ def log_archive(rec: rr.RecordingStream, archive: Any, log_rows: Any = None, pre
     gens = np.unique(np.concatenate([gen_a, lg["generation"].astype(int) if lg else np.empty(0, dtype=int)]))
     if gens.size == 0:
         raise ParameterError("the archive and the log hold no generation")
-    if gens.size:
-        gens = np.arange(1, int(gens.max()) + 1) if gens.min() >= 1 else gens
+    if gens.min() >= 1:  # one row per generation 1..G, also for generations with an empty front
+        gens = np.arange(1, int(gens.max()) + 1)
     index = rr.TimeColumn(GENERATION_TIMELINE, sequence=gens)
 
     sma = arc.get("rms_sma", np.empty(0))
@@ -583,10 +583,11 @@ def read_rrd_summary(path: str | Path) -> dict:
 
     Returns ``{"application_id", "recording_id", "size_bytes", "blueprint": bool (a blueprint
     store is present), "blueprint_chunks": int, "timelines": {name: rows}, "entities": {path:
-    {"timelines": {name: rows}, "range": {name: (min, max)}, "static": bool, "components":
-    [...]}}}`` with entity paths as rerun writes them (leading ``/``); rows count the temporal rows
+    {"timelines": {name: rows}, "range": {name: (min, max)}, "has_static": bool (static data
+    too), "components": [...]}}}`` with entity paths as rerun writes them (leading ``/``); rows count the temporal rows
     of each timeline; duration timelines' ranges are in seconds.
     """
+    import pyarrow as pa
     from rerun.chunk import RrdReader
 
     p = Path(path)
@@ -599,7 +600,8 @@ def read_rrd_summary(path: str | Path) -> dict:
     entities: dict[str, dict] = {}
     timelines: dict[str, int] = {}
     for chunk in reader.stream(store=recs[0]):
-        e = entities.setdefault(chunk.entity_path, {"timelines": {}, "range": {}, "static": False, "components": []})
+        e = entities.setdefault(chunk.entity_path, {"timelines": {}, "range": {}, "has_static": False,
+                                                    "components": []})
         rb = chunk.to_record_batch()
         for field in rb.schema:
             md = field.metadata or {}
@@ -614,15 +616,14 @@ def read_rrd_summary(path: str | Path) -> dict:
                 e["timelines"][name] = e["timelines"].get(name, 0) + chunk.num_rows
                 timelines[name] = timelines.get(name, 0) + chunk.num_rows
                 if len(col):
-                    import pyarrow as pa
                     vals = col.cast(pa.int64()).to_numpy(zero_copy_only=False)
                     lo, hi = int(vals.min()), int(vals.max())
                     if pa.types.is_duration(field.type) or pa.types.is_timestamp(field.type):
-                        lo, hi = lo * 1e-9, hi * 1e-9
+                        lo, hi = round(lo * 1e-9, 9), round(hi * 1e-9, 9)
                     old = e["range"].get(name)
                     e["range"][name] = (lo, hi) if old is None else (min(old[0], lo), max(old[1], hi))
         if chunk.is_static:
-            e["static"] = True
+            e["has_static"] = True
     bps = reader.blueprints()
     n_bp = sum(1 for _ in reader.stream(store=bps[0])) if bps else 0
     for e in entities.values():
