@@ -94,6 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--json", action="store_true", help="print the metrics as JSON (SI units)")
     sim.add_argument("--traces", type=Path, default=None, help="write time histories to PATH (.npz or .csv)")
     sim.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sim.add_argument("--rerun", type=Path, default=None, metavar="PATH.rrd",
+                     help="save a rerun recording (traces, 3-D boxes, default layout); open it with `rerun PATH.rrd`")
+    sim.add_argument("--rerun-decimate", type=int, default=1, metavar="N",
+                     help="keep every N-th sample in the recording (1; 5 makes a 22 s run ~1.3 MB per design)")
     sim.set_defaults(func=cmd_simulate)
 
     opt = sub.add_parser("optimise", help="optimise (d0, dv1, h0) with IMOPSO, MOPSO or NSGA-II (section 4)")
@@ -127,6 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     opt.add_argument("--bounds-factor", type=_finite("--bounds-factor"), nargs=2, default=(0.3, 1.7),
                      metavar=("LOW", "HIGH"), help="bounds as factors of the initial design (0.3 1.7)")
     opt.add_argument("--no-progress", action="store_true")
+    opt.add_argument("--rerun", type=Path, default=None, metavar="PATH.rrd",
+                     help="save a rerun recording: the archive per generation and the initial, weighted and knee "
+                          "designs re-simulated at the final fidelity; open it with `rerun PATH.rrd`")
     opt.set_defaults(func=cmd_optimise)
 
     ba = sub.add_parser("benchmark-algorithms", help="Table 2: ft1 (Zakharov) and ft2 (Griewank), best/mean/std")
@@ -215,9 +222,14 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     road, settings = road_and_settings_from_args(a)
     if a.traces is not None:
         check_writable(a.traces, (".npz", ".csv"), "--traces")
+    if a.rerun is not None:
+        check_writable(a.rerun, (".rrd",), "--rerun")
+        if a.rerun_decimate < 1:
+            raise ParameterError(f"--rerun-decimate = {a.rerun_decimate} must be >= 1")
     update, close = _progress_bar(not a.no_progress, "simulate")
     try:
-        res = simulate_batch(struts, road, vehicle, settings, traces=a.traces is not None, progress=update)
+        res = simulate_batch(struts, road, vehicle, settings, traces=a.traces is not None or a.rerun is not None,
+                             progress=update)
     finally:
         close()
     rows = []
@@ -227,6 +239,9 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         rows.append(row)
     if a.traces is not None:
         write_traces(a.traces, res)
+    if a.rerun is not None:
+        from viz.rerun_log import record_simulation
+        record_simulation(a.rerun, res, rows=rows, decimate=a.rerun_decimate, max_candidates=res.n)
     if a.json:
         print(dumps(rows if a.batch is not None else rows[0]))
     else:
@@ -315,6 +330,9 @@ def cmd_optimise(a: argparse.Namespace) -> int:
     if workers < 1:
         raise ParameterError(f"--workers = {workers} must be >= 1")
     config = study_config_from_args(a)
+    if a.rerun is not None:
+        from .output import check_writable
+        check_writable(a.rerun, (".rrd",), "--rerun")
     bar = None
     if not a.no_progress and sys.stderr.isatty():
         from tqdm import tqdm
@@ -335,6 +353,9 @@ def cmd_optimise(a: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
+    if a.rerun is not None:
+        from viz.rerun_log import record_optimisation
+        record_optimisation(a.rerun, a.out)
     print(f"front: {summary['front_size']} designs, {summary['evaluations']} evaluations, "
           f"{summary['search_seconds']:.1f} s search, {summary['total_seconds']:.1f} s total; written to {summary['out']}/")
     return 0

@@ -19,6 +19,10 @@ and eq. 19 reads (tire bilateral, no tire damping, road x_r):
     ms x_s'' = F - ms g
     mu x_u'' = -F + (ms + mu) g + kt (x_r - x_u) - mu g
 
+Optionally (``tire_unilateral=True``, not in the paper) the tire force (ms + mu) g + kt (x_r - x_u)
+is clipped at zero (lift-off). The singular gas force is not continued past the singular point:
+a run that compresses past 90 % of A1 h0 / A2 raises ReferenceInvalid instead of being compared.
+
 Outputs are sampled at t_k = k dt, k = 0 .. round(duration / dt) - 1 (the rollout's convention):
 SMA = x_s'' from the right-hand side at t_k, DTL = kt (x_r - x_u), SRS = x_s - x_u; metrics are
 taken over t_k >= settle.

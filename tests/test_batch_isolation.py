@@ -126,9 +126,9 @@ def test_each_candidate_of_a_batch_equals_its_solo_run():
         alone = simulate_batch([s], road, settings=settings, traces=True)
         assert_same_metrics(batch, i, alone, 0, f"candidate {i} in a batch of {len(struts)} vs alone")
         assert_same_traces(batch, i, alone, 0, f"candidate {i} in a batch vs alone")
-    # the designs really are different (the comparison is not trivially true)
-    assert np.unique(np.round(batch.metrics["rms_sma"], 9)).size == len(struts) - 1 or \
-        np.unique(np.round(batch.metrics["rms_sma"], 9)).size == len(struts)
+    # the designs really respond differently (the comparison is not trivially true); only the two
+    # nominal designs (stops on / off) may coincide, if neither reaches a stop
+    assert np.unique(np.round(batch.metrics["rms_sma"], 9)).size >= len(struts) - 1
 
 
 def test_candidate_with_its_own_vehicle_equals_its_solo_run():

@@ -117,21 +117,26 @@ def test_archive_has_one_entry_per_generation(tmp_path):
     np.testing.assert_allclose(pos[0], [[0.9, 0.9], [1.0, 0.8]], rtol=1e-6)
 
 
-def test_study_recording(tmp_path):
+@pytest.fixture(scope="module")
+def study_dir(tmp_path_factory):
     from optimise.problem import StudySettings
     from optimise.study import StudyConfig, run_study
 
     cfg = StudyConfig(algorithm="nsga2", pop=6, gens=2, seed=1,
                       search=StudySettings(duration=2, settle=0.5, dt=2e-3, integrator="euler"),
                       final=StudySettings(duration=2, settle=0.5, dt=2e-3, integrator="euler"))
-    out = tmp_path / "study"
+    out = tmp_path_factory.mktemp("study") / "study"
     run_study(cfg, out, workers=1)
-    path = rl.record_optimisation(tmp_path / "study.rrd", out)
+    return out
+
+
+def test_study_recording(tmp_path, study_dir):
+    path = rl.record_optimisation(tmp_path / "study.rrd", study_dir)
     s = rl.read_rrd_summary(path)
     assert s["entities"]["/optimise/hypervolume"]["timelines"] == {"generation": 2}
     assert s["entities"]["/optimise/archive/front"]["timelines"] == {"generation": 2}
     T = round(2 / 2e-3)
-    labels, _ = rl.selected_designs(out)
+    labels, _ = rl.selected_designs(study_dir)
     assert labels[0] == "initial" and len(labels) >= 1
     for lab in labels:
         assert s["entities"][f"/sim/{lab}/sma"]["timelines"] == {"sim_time": T}
@@ -139,11 +144,33 @@ def test_study_recording(tmp_path):
     assert s["blueprint"]
 
 
+def test_reproduction_recording(tmp_path, result, study_dir):
+    data = {"results": {"class_c": result, "bump": result, "names": ["initial", "imopso"]},
+            "studies": {"nsga2": {"dir": str(study_dir)}},
+            "designs_mm": {"initial": [12.0, 8.0, 80.0], "imopso": [10.0, 8.0, 80.0]}}
+    path = rl.record_reproduction(tmp_path / "rep.rrd", data)
+    s = rl.read_rrd_summary(path)
+    T = len(result.traces.time)
+    for run in ("class_c", "bump"):
+        assert s["entities"][f"/sim/{run}/road"]["timelines"] == {"sim_time": T}
+        for lab in ("initial", "imopso"):
+            assert s["entities"][f"/sim/{run}/{lab}/strut_force/gas"]["timelines"] == {"sim_time": T}
+            assert f"/world/{run}/{lab}/wheel" in s["entities"]
+    assert s["entities"]["/optimise/nsga2/archive/front"]["timelines"] == {"generation": 2}
+    assert s["blueprint"]
+    with pytest.raises(ParameterError):
+        rl.record_reproduction(tmp_path / "bad.rrd", {})
+    assert not (tmp_path / "bad.rrd").exists()
+
+
 def test_blueprint_builds_for_every_combination():
     import rerun.blueprint as rrb
 
     for labels, opt in ((["c0", "c1"], False), (["c0"], True), ([], True), ([], False)):
         assert isinstance(rl.default_blueprint(labels, opt), rrb.Blueprint)
+    bp = rl.blueprint_for([("sim/a", "world/a", ["x"], "A"), ("sim/b", "world/b", ["x"], "B")],
+                          [("optimise/nsga2", "N")], simulation_first=True)
+    assert isinstance(bp, rrb.Blueprint)
 
 
 @pytest.mark.parametrize("bad", ["out.npz", "missing_dir/out.rrd", "."])

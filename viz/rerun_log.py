@@ -45,6 +45,13 @@ timeline ``generation`` (a sequence, 1 = after the first generation), one row pe
     optimise/hypervolume, optimise/archive_size, optimise/feasible_fraction,
     optimise/evaluations          the columns of log.csv
 
+Several rollouts or studies share one recording under other prefixes: ``hps reproduce``
+(:func:`record_reproduction`) logs its class-C and bump rollouts under ``sim/class_c``,
+``world/class_c`` and ``sim/bump``, ``world/bump``, and each study under ``optimise/<algorithm>``.
+
+Size: a 22 s rollout at dt = 1 ms (22 000 samples) takes about 5.7 MB per candidate at full rate
+(the 12 series dominate; the 50 Hz 3-D part is about 80 kB); ``decimate=5`` gives about 1.3 MB.
+
 Only this package imports rerun; ``hps_mujoco`` never does.
 """
 
@@ -352,17 +359,16 @@ def log_archive(rec: rr.RecordingStream, archive: Any, log_rows: Any = None, pre
     in_gens = np.isin(gsorted, gens)
     order = order[in_gens]
     front = f"{prefix}/archive/front"
-    rec.log(front, rr.Points2D.from_fields(radii=0.012, show_labels=False), static=True, strict=True)
+    rec.log(front, rr.Points2D.from_fields(radii=0.012, colors=[_color(1)], show_labels=False), static=True,
+            strict=True)
     if counts.sum() > 0:
         pos = np.column_stack([sma[order] / ref_sma, dtl[order] / ref_dtl])
         labels = []
         for i in order:
             d = ", ".join(f"{k[:-3]} {arc[k][i]:.3f} mm" for k in ("d0_mm", "dv1_mm", "h0_mm") if k in arc)
             labels.append(f"{d}; RMS SMA {sma[i]:.4f} m/s^2, RMS DTL {dtl[i] * 1e-3:.4f} kN")
-        colors = np.array([_color(1)] * len(order), dtype=np.uint8)
         rec.send_columns(front, indexes=[index],
-                         columns=rr.Points2D.columns(positions=pos, labels=labels, colors=colors).partition(counts),
-                         strict=True)
+                         columns=rr.Points2D.columns(positions=pos, labels=labels).partition(counts), strict=True)
     # static reference frame of the 2-D view
     ax = f"{prefix}/archive/axes"
     rec.log(ax, rr.Arrows2D(origins=[[0.0, 0.0], [0.0, 0.0]], vectors=[[1.5, 0.0], [0.0, 1.5]],
@@ -407,49 +413,69 @@ def log_archive(rec: rr.RecordingStream, archive: Any, log_rows: Any = None, pre
 # ---------------------------------------------------------------------------------------------
 # blueprint
 
-def default_blueprint(labels: Sequence[str], has_optimisation: bool = False, prefix: str = "sim",
-                      world: str = "world", opt_prefix: str = "optimise") -> rrb.Blueprint:
-    """The layout the viewer opens on: time series of SMA / DTL / SRS, strut force / pressure /
-    valve, road and positions, the 3-D quarter vehicles, and (has_optimisation) the archive in
-    objective space with hypervolume, archive size and feasible fraction."""
-    labels = list(labels)
-    columns: list[Any] = []
-
+def _simulation_part(prefix: str, world: str, labels: Sequence[str], title: str) -> rrb.Container:
     def ts(name: str, suffixes: Iterable[str], road: bool = False) -> rrb.TimeSeriesView:
         contents = ([f"/{prefix}/road"] if road else []) + [f"/{prefix}/{lab}/{s}" for lab in labels for s in suffixes]
         return rrb.TimeSeriesView(origin="/", contents=contents, name=name)
 
-    if labels:
-        columns.append(rrb.Tabs(
+    return rrb.Horizontal(
+        rrb.Tabs(
             rrb.Vertical(ts("Sprung mass acceleration [m/s^2]", ["sma"]), ts("Dynamic tire load [kN]", ["dtl"]),
                          ts("Suspension rattle space [m]", ["srs"]), name="Ride and road holding"),
             rrb.Vertical(ts("Strut force: total, gas, damping, end stop [kN]",
                             ["strut_force/total", "strut_force/gas", "strut_force/damping", "strut_force/end_stop"]),
                          ts("Gas pressure [MPa]", ["gas_pressure"]), ts("Check valve open", ["valve_open"]),
                          row_shares=[2, 1, 1], name="Strut"),
-            name="Time series"))
-        columns.append(rrb.Vertical(
-            rrb.Spatial3DView(origin=f"/{world}", name="Quarter vehicles (3-D)"),
-            ts("Road and positions [m]", ["sprung_position", "unsprung_position"], road=True),
-            row_shares=[3, 2]))
-    if has_optimisation:
-        columns.append(rrb.Vertical(
-            rrb.Spatial2DView(origin=f"/{opt_prefix}/archive", name="Archive: normalised RMS SMA (right) vs DTL (down)"),
-            rrb.Tabs(rrb.TimeSeriesView(origin="/", contents=[f"/{opt_prefix}/hypervolume"], name="Hypervolume"),
-                     rrb.TimeSeriesView(origin="/", contents=[f"/{opt_prefix}/archive_size"], name="Archive size"),
-                     rrb.TimeSeriesView(origin="/", contents=[f"/{opt_prefix}/feasible_fraction"],
-                                        name="Feasible fraction"),
-                     rrb.TimeSeriesView(origin="/", contents=[f"/{opt_prefix}/front/min_rms_sma"],
-                                        name="Best RMS SMA"),
-                     rrb.TimeSeriesView(origin="/", contents=[f"/{opt_prefix}/front/min_rms_dtl"],
-                                        name="Best RMS DTL")),
-            row_shares=[3, 2]))
-    if not columns:
+            active_tab=0),
+        rrb.Vertical(rrb.Spatial3DView(origin=f"/{world}", name="Quarter vehicles (3-D)"),
+                     ts("Road and positions [m]", ["sprung_position", "unsprung_position"], road=True),
+                     row_shares=[3, 2]),
+        column_shares=[3, 2], name=title)
+
+
+def _optimisation_part(opt_prefix: str, title: str) -> rrb.Container:
+    def ots(name: str, path: str) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(origin="/", contents=[f"/{opt_prefix}/{path}"], name=name)
+
+    return rrb.Horizontal(
+        rrb.Spatial2DView(origin=f"/{opt_prefix}/archive",
+                          name="Archive per generation: RMS SMA (right) vs RMS DTL (down), normalised"),
+        rrb.Vertical(ots("Hypervolume", "hypervolume"), ots("Archive size", "archive_size"),
+                     ots("Feasible fraction", "feasible_fraction"),
+                     rrb.Tabs(ots("Best RMS SMA [m/s^2]", "front/min_rms_sma"),
+                              ots("Best RMS DTL [kN]", "front/min_rms_dtl"))),
+        column_shares=[3, 2], name=title)
+
+
+def blueprint_for(simulations: Sequence[tuple[str, str, Sequence[str], str]] = (),
+                  optimisations: Sequence[tuple[str, str]] = (), *, simulation_first: bool = False) -> rrb.Blueprint:
+    """A blueprint with one top-level tab per simulation ``(prefix, world, labels, title)`` and per
+    optimisation ``(prefix, title)``; the first tab is active and the time panel shows its
+    timeline (``sim_time`` or ``generation``)."""
+    sims = [_simulation_part(p, w, list(labs), t) for p, w, labs, t in simulations if len(labs)]
+    opts = [_optimisation_part(p, t) for p, t in optimisations]
+    parts = sims + opts if simulation_first else opts + sims
+    if not parts:
         return rrb.Blueprint(auto_layout=True, auto_views=True)
-    shares = [3, 2, 2][:len(columns)] if labels else None
-    root = rrb.Horizontal(*columns, column_shares=shares) if len(columns) > 1 else columns[0]
-    timeline = GENERATION_TIMELINE if has_optimisation else SIM_TIMELINE
+    root = parts[0] if len(parts) == 1 else rrb.Tabs(*parts, active_tab=0)
+    timeline = SIM_TIMELINE if (sims and (simulation_first or not opts)) else GENERATION_TIMELINE
     return rrb.Blueprint(root, rrb.TimePanel(timeline=timeline), collapse_panels=False)
+
+
+def default_blueprint(labels: Sequence[str], has_optimisation: bool = False, prefix: str = "sim",
+                      world: str = "world", opt_prefix: str = "optimise") -> rrb.Blueprint:
+    """The layout the viewer opens on.
+
+    Simulation (labels given): time series of SMA / DTL / SRS (first tab) and of strut force split
+    into total / gas / damping / end-stop, gas pressure and valve state (second tab), beside the
+    3-D quarter vehicles and the road and positions; time panel on ``sim_time``.
+    Optimisation: the archive in objective space per generation, with hypervolume, archive size,
+    feasible fraction and the best objectives; time panel on ``generation``. With both, they are
+    two top-level tabs, the optimisation first (switch the timeline to ``sim_time`` for the other).
+    """
+    sims = [(prefix, world, list(labels), "Simulation (timeline: sim_time)")] if len(labels) else []
+    opts = [(opt_prefix, "Optimisation (timeline: generation)")] if has_optimisation else []
+    return blueprint_for(sims, opts)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -571,6 +597,44 @@ def record_optimisation(path: str | Path, out_dir: str | Path, *, simulate_selec
             log_summaries(rec, names, rows)
         log_archive(rec, out)
         return default_blueprint(names, has_optimisation=True)
+
+    return save_recording(p, build, recording_name=recording_name)
+
+
+def record_reproduction(path: str | Path, data: Mapping[str, Any], *, decimate: int = 1,
+                        rate_3d_hz: float | None = 50.0, recording_name: str | None = "hps reproduce") -> Path:
+    """Save ``hps reproduce``'s result (:func:`optimise.paper.run_reproduction`) to ``path``: the
+    class-C and bump rollouts of the compared designs (under ``sim/class_c`` / ``world/class_c`` and
+    ``sim/bump`` / ``world/bump``, both on ``sim_time``) and each study's archive (under
+    ``optimise/<algorithm>`` on ``generation``)."""
+    p = check_rrd_path(path)
+    try:
+        results = data["results"]
+        names = list(results["names"])
+    except (KeyError, TypeError):
+        raise ParameterError("the reproduction data hold no results to record") from None
+    runs = [(key, title, results[key]) for key, title in (("class_c", "Class-C road"), ("bump", "Bump"))
+            if results.get(key) is not None and getattr(results[key], "traces", None) is not None]
+    studies = [(algo, Path(st["dir"])) for algo, st in (data.get("studies") or {}).items()
+               if isinstance(st, Mapping) and st.get("dir") and (Path(st["dir"]) / "archive.csv").is_file()]
+    designs = data.get("designs_mm") or {}
+
+    def build(rec: rr.RecordingStream) -> rrb.Blueprint:
+        sims, opts = [], []
+        for key, title, res in runs:
+            labs = log_traces(rec, res.traces, names, max_candidates=len(names), decimate=decimate,
+                              prefix=f"sim/{key}", world=f"world/{key}", rate_3d_hz=rate_3d_hz)
+            rows = []
+            for i, name in enumerate(names):
+                d = designs.get(name)
+                row = {"design": name} | ({"d0_mm": d[0], "dv1_mm": d[1], "h0_mm": d[2]} if d is not None else {})
+                rows.append(row | res.candidate(i))
+            log_summaries(rec, labs, rows, prefix=f"sim/{key}")
+            sims.append((f"sim/{key}", f"world/{key}", labs, f"{title} (timeline: sim_time)"))
+        for algo, d in studies:
+            log_archive(rec, d, prefix=f"optimise/{algo}")
+            opts.append((f"optimise/{algo}", f"{algo} archive (timeline: generation)"))
+        return blueprint_for(sims, opts, simulation_first=True)
 
     return save_recording(p, build, recording_name=recording_name)
 

@@ -1,0 +1,153 @@
+"""Paper Table 2: IMOPSO vs MOPSO vs NSGA-II on ft1 (Zakharov) and ft2 (Griewank).
+
+Protocol of section 5.1: search dimension 30, 30 independent runs of 300 iterations, best / mean /
+standard deviation of the final best objective value.  The paper does not give the swarm size; 100
+is used by default.  Domains: ft1 [-5, 5]^30, ft2 [-3, 1]^30 (as printed in the paper; both
+recorded in the returned settings).  Run r of every algorithm uses seed ``seed + r``.
+
+    from optimise.algotest import run_table2, format_table2
+    print(format_table2(run_table2(n_runs=5, n_gen=100)))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from optimise.testfunctions import GRIEWANK_PAPER_DOMAIN, ZAKHAROV_DOMAIN, ft1, ft2
+
+__all__ = ["run_table2", "format_table2", "make_algorithm", "PAPER_TABLE2"]
+
+# Table 2 of the paper as extracted from the text.  The PDF extraction lost the minus signs of the
+# exponents ("7.59 x 10 9"), so the exponents below are the negative reading, which is the only one
+# compatible with best <= mean for NSGA-II; for MOPSO ft1 the printed mean (5.70e-21) is smaller
+# than the printed best (7.59e-9), so at least one of those two is misprinted or mis-extracted.
+PAPER_TABLE2: dict[str, dict[str, dict[str, float]]] = {
+    "imopso": {"ft1": {"best": 0.0, "mean": 0.0, "std": 0.0}, "ft2": {"best": 0.0, "mean": 0.0, "std": 0.0}},
+    "mopso": {
+        "ft1": {"best": 7.59e-9, "mean": 5.70e-21, "std": 3.63e-20},
+        "ft2": {"best": 0.0, "mean": 0.0, "std": 3.12e-2},
+    },
+    "nsga2": {
+        "ft1": {"best": 1.66e-12, "mean": 7.58e-9, "std": 1.88e-8},
+        "ft2": {"best": 0.0, "mean": 4.17e-3, "std": 8.09e-3},
+    },
+}
+
+ALGORITHM_LABELS = {"imopso": "IMOPSO", "mopso": "MOPSO", "nsga2": "NSGA-II"}
+
+
+def make_algorithm(name: str, pop_size: int) -> Any:
+    """pymoo algorithm object for "imopso", "mopso" (classic, Coello 2004) or "nsga2"."""
+    if name == "imopso":
+        from optimise.imopso import IMOPSO
+
+        return IMOPSO(pop_size=pop_size)
+    if name == "mopso":
+        from optimise.imopso import MOPSO
+
+        return MOPSO(pop_size=pop_size)
+    if name == "nsga2":
+        from pymoo.algorithms.moo.nsga2 import NSGA2
+
+        return NSGA2(pop_size=pop_size)
+    raise ValueError(f"unknown algorithm {name!r} (use imopso, mopso, nsga2)")
+
+
+def run_table2(
+    n_runs: int = 30,
+    n_gen: int = 300,
+    pop_size: int = 100,
+    n_var: int = 30,
+    seed: int = 0,
+    algorithms: Sequence[str] = ("imopso", "mopso", "nsga2"),
+    progress: Callable[[str, str, int, float], None] | None = None,
+) -> dict:
+    """Run the Table 2 protocol.
+
+    Args:
+        n_runs: independent runs per algorithm and function (paper: 30).
+        n_gen: generations (iterations) per run (paper: 300).
+        pop_size: swarm / population size (not given in the paper).
+        n_var: search dimension (paper: 30).
+        seed: run r uses seed ``seed + r``.
+        algorithms: any of "imopso", "mopso", "nsga2".
+        progress: called after every run as ``progress(function, algorithm, run, best_value)``.
+
+    Returns:
+        ``{"settings": {...}, "results": {function: {algorithm: {"best", "mean", "std",
+        "values"}}}}`` where ``values`` (length n_runs) are the final best objective values and
+        ``std`` is the population standard deviation (ddof = 0).
+    """
+    from pymoo.optimize import minimize
+
+    functions = {"ft1": lambda: ft1(n_var=n_var), "ft2": lambda: ft2(n_var=n_var)}
+    results: dict[str, dict[str, dict[str, Any]]] = {}
+    for fname, make_problem in functions.items():
+        results[fname] = {}
+        for alg in algorithms:
+            values = []
+            for r in range(n_runs):
+                res = minimize(make_problem(), make_algorithm(alg, pop_size), ("n_gen", n_gen), seed=seed + r)
+                best = float(np.min(res.F)) if res.F is not None else float("nan")
+                values.append(best)
+                if progress is not None:
+                    progress(fname, alg, r, best)
+            v = np.asarray(values)
+            results[fname][alg] = {
+                "best": float(v.min()),
+                "mean": float(v.mean()),
+                "std": float(v.std()),
+                "values": v.tolist(),
+            }
+    settings = {
+        "n_runs": n_runs,
+        "n_gen": n_gen,
+        "pop_size": pop_size,
+        "n_var": n_var,
+        "seed": seed,
+        "algorithms": list(algorithms),
+        "domains": {"ft1": list(ZAKHAROV_DOMAIN), "ft2": list(GRIEWANK_PAPER_DOMAIN)},
+    }
+    return {"settings": settings, "results": results}
+
+
+def format_table2(table: dict, include_paper: bool = True) -> str:
+    """Markdown table in the layout of the paper's Table 2 (optionally with the paper's values)."""
+    algs = table["settings"]["algorithms"]
+    funcs = list(table["results"].keys())
+    head = "| Algorithm | Statistic | " + " | ".join(funcs)
+    if include_paper:
+        head += " | " + " | ".join(f"{f} (paper)" for f in funcs)
+    lines = [head + " |", "|---" * (2 + len(funcs) * (2 if include_paper else 1)) + "|"]
+    for alg in algs:
+        for stat, label in (("best", "Best value"), ("mean", "Mean value"), ("std", "Standard deviation")):
+            cells = [f"{table['results'][f][alg][stat]:.3g}" for f in funcs]
+            if include_paper:
+                cells += [
+                    f"{PAPER_TABLE2[alg][f][stat]:.3g}" if alg in PAPER_TABLE2 else "-" for f in funcs
+                ]
+            lines.append(f"| {ALGORITHM_LABELS.get(alg, alg)} | {label} | " + " | ".join(cells) + " |")
+    s = table["settings"]
+    lines.append("")
+    lines.append(
+        f"{s['n_runs']} runs x {s['n_gen']} generations, population {s['pop_size']}, n_var {s['n_var']}; "
+        f"ft1 on {s['domains']['ft1']}, ft2 on {s['domains']['ft2']}."
+    )
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    import argparse
+
+    ap = argparse.ArgumentParser(description="Paper Table 2 benchmark (ft1 Zakharov, ft2 Griewank)")
+    ap.add_argument("--runs", type=int, default=30)
+    ap.add_argument("--n-gen", type=int, default=300)
+    ap.add_argument("--pop-size", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args()
+    tab = run_table2(n_runs=a.runs, n_gen=a.n_gen, pop_size=a.pop_size, seed=a.seed,
+                     progress=lambda f, al, r, v: print(f"{f} {al} run {r}: {v:.3e}", flush=True))
+    print(format_table2(tab))
