@@ -32,6 +32,19 @@ def check_writable(path: str | Path, suffixes: tuple[str, ...] | None = None, wh
     return p
 
 
+def _umask_mode() -> int:
+    """0o666 minus the process umask: the mode an ordinary open() would give a new file."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def publish(tmp: str | Path, path: str | Path) -> None:
+    """Give a finished temporary file ordinary permissions and rename it over ``path``."""
+    os.chmod(tmp, _umask_mode())   # mkstemp creates 0600 files
+    os.replace(tmp, path)
+
+
 def atomic_write(path: str | Path, write: Callable[[io.IOBase], None], binary: bool = False) -> Path:
     """Call ``write(fh)`` on a temporary file beside ``path`` and rename it over ``path`` on success."""
     p = Path(path)
@@ -39,7 +52,7 @@ def atomic_write(path: str | Path, write: Callable[[io.IOBase], None], binary: b
     try:
         with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
             write(fh)
-        os.replace(tmp, p)
+        publish(tmp, p)
     except BaseException:
         try:
             os.unlink(tmp)

@@ -18,16 +18,25 @@ import numpy as np
 
 from optimise.testfunctions import GRIEWANK_PAPER_DOMAIN, ZAKHAROV_DOMAIN, ft1, ft2
 
-__all__ = ["run_table2", "format_table2", "make_algorithm", "PAPER_TABLE2"]
+__all__ = ["run_table2", "format_table2", "make_algorithm", "PAPER_TABLE2", "PAPER_TABLE2_RAW"]
 
-# Table 2 of the paper as extracted from the text.  The PDF extraction lost the minus signs of the
-# exponents ("7.59 x 10 9"), so the exponents below are the negative reading, which is the only one
-# compatible with best <= mean for NSGA-II; for MOPSO ft1 the printed mean (5.70e-21) is smaller
-# than the printed best (7.59e-9), so at least one of those two is misprinted or mis-extracted.
+# Table 2 of the paper as extracted from the text.  The extraction lost the minus signs and the
+# superscript layout of the exponents, e.g. "7.59 x 1 0 9" is read as 7.59e-9 (the text quotes that
+# value as "7.59 x 10-9").  MOPSO's ft1 mean / std print as "5.70 x 1 0 21" / "3.63 x 1 0 20":
+# read as 5.70e-21 / 3.63e-20 they are smaller than the best value 7.59e-9, which is impossible, so
+# they are left as NaN here (raw strings in PAPER_TABLE2_RAW).  MOPSO's ft2 mean prints as 0 with a
+# standard deviation of 3.12e-2, also inconsistent; kept as printed.
+PAPER_TABLE2_RAW: dict[str, dict[str, str]] = {
+    "mopso": {"ft1": "best 7.59 x 1 0 9 | mean 5.70 x 1 0 21 | std 3.63 x 1 0 20",
+              "ft2": "best 0 | mean 0 | std 3.12 x 1 0 2"},
+    "nsga2": {"ft1": "best 1.66 x 1 0 12 | mean 7.58 x 1 0 9 | std 1.88 x 1 0 8",
+              "ft2": "best 0 | mean 4.17 x 1 0 3 | std 8.09 x 1 0 3"},
+    "imopso": {"ft1": "best 0 | mean 0 | std 0", "ft2": "best 0 | mean 0 | std 0"},
+}
 PAPER_TABLE2: dict[str, dict[str, dict[str, float]]] = {
     "imopso": {"ft1": {"best": 0.0, "mean": 0.0, "std": 0.0}, "ft2": {"best": 0.0, "mean": 0.0, "std": 0.0}},
     "mopso": {
-        "ft1": {"best": 7.59e-9, "mean": 5.70e-21, "std": 3.63e-20},
+        "ft1": {"best": 7.59e-9, "mean": float("nan"), "std": float("nan")},
         "ft2": {"best": 0.0, "mean": 0.0, "std": 3.12e-2},
     },
     "nsga2": {

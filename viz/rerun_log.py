@@ -71,6 +71,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from hps_mujoco.output import publish
 from hps_mujoco.params import ParameterError
 
 APPLICATION_ID = "hps-mujoco"
@@ -504,7 +505,7 @@ def save_recording(path: str | Path, build: Callable[[rr.RecordingStream], Any],
             rec.send_blueprint(bp, make_active=True, make_default=True)
         rec.flush()
         rec.disconnect()  # closes the file and writes its footer
-        os.replace(tmp, p)
+        publish(tmp, p)
     except BaseException:
         try:
             rec.disconnect()
