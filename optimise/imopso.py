@@ -10,7 +10,7 @@ first swarm move produces generation 2), ``t_max`` the number of generations of 
 
 Base algorithm (the "classic MOPSO" when all three switches are off), as in Coello 2004 and his
 reference code:
-    v <- w v + c1 r1 (pbest - x) + c2 r2 (leader - x),   r1, r2 ~ U(0, 1) per dimension
+    v <- w v + c1 r1 (pbest - x) + c2 r2 (leader - x),   r1, r2 ~ U(0, 1)
     x <- x + v,  with w = 0.4, c1 = c2 = 1.0, velocities initialised to 0,
 leaders from the adaptive-grid archive (``optimise.archive.GridArchive``), personal best replaced
 when the new position dominates it and with probability 1/2 when neither dominates, positions
@@ -65,8 +65,9 @@ evaluations.
 
 Further design choices (not in the paper, kept explicit; chosen with ``optimise/bench_zdt.py``):
     * ``random_factors="particle"``: r1 and r2 are drawn once per particle and generation (as in
-      jMetal's SMPSO) instead of once per dimension (Coello).  With per-dimension factors the swarm
-      only reached HV 0.86 / 0.53 / 1.30 on ZDT1/2/3, with per-particle factors it beats NSGA-II.
+      jMetal's SMPSO) instead of once per dimension (Coello; ``"dimension"``).  This is the single
+      most effective choice on ZDT1-3 (see the ablation in the report of bench_zdt).  ``MOPSO``
+      shares it, so IMOPSO vs MOPSO isolates the three improvements of the paper.
     * velocity clamping to ``max_velocity_rate * (xu - xl)`` per dimension (0.5, as SMPSO);
     * boundary handling: clip the position, multiply the offending velocity component by
       ``boundary_velocity`` (-1 = reverse, as Coello; 0 = stop);
@@ -487,8 +488,8 @@ class IMOPSO(Algorithm):
         else:
             self.w = self.w_fixed
 
-        # leaders
-        L = grid.X[grid.select_leaders(n, rng)]
+        # leaders (if nothing finite was ever evaluated, every particle follows its own memory)
+        L = grid.X[grid.select_leaders(n, rng)] if len(grid) else self.pbest_X.copy()
 
         # flight coefficients (eqs. 23-24)
         if self.dynamic_coefficients:

@@ -140,12 +140,11 @@ def test_end_stop_hits_and_travel_match_reference():
     """Which candidates hit a stop, and how far the strut travels, agree with the reference."""
     res, ref, factors = _run_case("bump_paper_stops_on")
     x = ref.compression
-    margin = 1e-3   # m: a candidate within 1 mm of a stop would make the comparison a coin toss
-    outside = (x > X_COMP) | (x < -X_EXT)
-    near = (np.abs(x - X_COMP) < margin) | (np.abs(x + X_EXT) < margin)
-    ref_hit = outside.any(axis=0)
+    # deepest penetration past either stop, m (negative: the stop was never reached)
+    pen = np.maximum(x.max(axis=0) - X_COMP, -X_EXT - x.min(axis=0))
+    ref_hit = pen > 0
     assert ref_hit.any() and not ref_hit.all(), "test needs both hitting and non-hitting candidates"
-    clear = ~(near.any(axis=0) & ~ref_hit)
+    clear = np.abs(pen) > 1e-4      # within 0.1 mm of a stop the comparison would be a coin toss
     np.testing.assert_array_equal((res.end_stop_hits > 0)[clear], ref_hit[clear],
                                   err_msg="end_stop_hits disagrees with the reference's stop contacts")
     np.testing.assert_allclose(res.max_compression, x.max(axis=0), rtol=REL_TOL,
