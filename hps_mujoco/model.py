@@ -120,7 +120,8 @@ def build_plate_batch(vehicles: Sequence[QuarterVehicleParams], dt: float = 1e-3
     for i, vehicle in enumerate(vehicles):
         frame = scene.worldbody.add_frame(pos=[COPY_SPACING_M * i, 0.0, 0.0])
         scene.attach(_plate_unit(vehicle), frame=frame, prefix=copy_prefix(i))
-    model = scene.compile()
+    from .passive import compile_spec   # (passive imports this module)
+    model = compile_spec(scene)
     n = len(vehicles)
 
     def ids(kind: mujoco.mjtObj, name: str) -> np.ndarray:

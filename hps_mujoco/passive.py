@@ -5,6 +5,11 @@ the duration of a ``with`` block and routes each call to the handler registered 
 ``MjData`` (by address), so two models or two rollouts in one process never receive each other's
 forces; calls for unregistered data go to whatever callback was installed before. On exit the
 previous callback is restored.
+
+MuJoCo 4 cannot compile a model while a Python passive callback is installed (the compiler runs
+the pipeline on a model that has no Python wrapper, and the binding raises). :func:`compile_spec`
+therefore compiles with the callback cleared; it waits until no other thread is inside a rollout,
+and no rollout can start while it compiles, so no step ever runs without its forces.
 """
 
 from __future__ import annotations
@@ -21,8 +26,9 @@ from .strut import StrutCoefficients, StrutForceKernel
 
 Handler = Callable[[mujoco.MjModel, mujoco.MjData], None]
 
-_lock = threading.Lock()
+_cond = threading.Condition(threading.RLock())
 _handlers: dict[int, Handler] = {}
+_owners: dict[int, int] = {}          # MjData address -> thread that registered it
 _previous: Handler | None = None
 
 
@@ -38,19 +44,38 @@ def _dispatch(m: mujoco.MjModel, d: mujoco.MjData) -> None:
 def passive_forces(data: mujoco.MjData, handler: Handler) -> Iterator[None]:
     """Route MuJoCo's passive callback to ``handler`` for ``data`` while the block runs."""
     global _previous
-    with _lock:
+    key = data._address
+    with _cond:
+        if key in _handlers:
+            raise RuntimeError("this MjData already has a passive handler registered")
         if not _handlers:
             _previous = mujoco.get_mjcb_passive()
             mujoco.set_mjcb_passive(_dispatch)
-        _handlers[data._address] = handler
+        _handlers[key] = handler
+        _owners[key] = threading.get_ident()
     try:
         yield
     finally:
-        with _lock:
-            _handlers.pop(data._address, None)
+        with _cond:
+            _handlers.pop(key, None)
+            _owners.pop(key, None)
             if not _handlers:
                 mujoco.set_mjcb_passive(_previous)
                 _previous = None
+            _cond.notify_all()
+
+
+def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:
+    """``spec.compile()`` with the process-wide passive callback cleared (see the module docstring)."""
+    me = threading.get_ident()
+    with _cond:
+        _cond.wait_for(lambda: all(t == me for t in _owners.values()))
+        installed = mujoco.get_mjcb_passive()
+        mujoco.set_mjcb_passive(None)
+        try:
+            return spec.compile()
+        finally:
+            mujoco.set_mjcb_passive(installed)
 
 
 def fixed_tendon_terms(model: mujoco.MjModel, tendon_ids: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:

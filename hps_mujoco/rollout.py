@@ -199,7 +199,7 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     check_covers(road, n_steps * s.dt)
     model, lay = _cached_batch(vehicles, s.dt, s.integrator)
     data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
+    mujoco.mj_fwdPosition(model, data)     # tendon lengths only: no passive stage, no foreign callback
     rest = data.ten_length[lay.strut_tendon].copy()         # strut length at static equilibrium
     coeffs = StrutCoefficients.from_params(list(struts), [v.static_strut_load for v in vehicles])
 

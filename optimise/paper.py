@@ -200,8 +200,9 @@ def run_reproduction(profile: Profile, out_dir: str | Path, progress: Callable[[
     w0 = int(CLASS_C_SETTLE / 1e-3)
     spectra = {}
     for i, k in enumerate(names):
-        f, p_sma = welch(tr.sprung_acceleration[w0:, i], fs=1e3, nperseg=4096)
-        _, p_dtl = welch(tr.dynamic_tire_load[w0:, i], fs=1e3, nperseg=4096)
+        nper = min(4096, tr.time.size - w0)
+        f, p_sma = welch(tr.sprung_acceleration[w0:, i], fs=1e3, nperseg=nper)
+        _, p_dtl = welch(tr.dynamic_tire_load[w0:, i], fs=1e3, nperseg=nper)
         spectra[k] = {"sma": p_sma, "dtl": p_dtl}
     lap("figure_data", s)
 
