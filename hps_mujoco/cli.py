@@ -283,6 +283,7 @@ def format_table(rows: list[dict], road: str, settings) -> str:
             ("max_extension", "max extension", "cm", 100.0, "{:.3f}"),
             ("end_stop_hits", "end-stop hits", "-", 1, "{}"),
             ("gas_limit_hits", "gas-limit hits", "-", 1, "{}"),
+            ("stroke_exceedances", "stroke exceeded (60/75 mm)", "-", 1, "{}"),
             ("lift_off_events", "tire lift-offs", "-", 1, "{}"),
             ("stable", "stable", "-", 1, "{}")]
     label_w = max(len(f"{lbl} [{u}]") for _, lbl, u, _, _ in spec)

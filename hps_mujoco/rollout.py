@@ -130,6 +130,7 @@ class BatchResult:
     stable: np.ndarray
     end_stop_hits: np.ndarray
     gas_limit_hits: np.ndarray
+    stroke_exceedances: np.ndarray
     max_compression: np.ndarray
     max_extension: np.ndarray
     contact_loss_fraction: np.ndarray
@@ -153,6 +154,7 @@ class BatchResult:
         d: dict = {k: (float(self.metrics[k][i]) if ok else None) for k in METRIC_KEYS}
         d.update(end_stop_hits=int(self.end_stop_hits[i]), stable=ok,
                  gas_limit_hits=int(self.gas_limit_hits[i]),
+                 stroke_exceedances=int(self.stroke_exceedances[i]),
                  max_compression=float(self.max_compression[i]) if ok else None,
                  max_extension=float(self.max_extension[i]) if ok else None,
                  contact_loss_fraction=float(self.contact_loss_fraction[i]),
@@ -232,6 +234,8 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     stable = np.ones(n, dtype=bool)
     stop_hits = np.zeros(n, dtype=int)
     gas_hits = np.zeros(n, dtype=int)
+    stroke_hits = np.zeros(n, dtype=int)
+    beyond = np.zeros(n, dtype=bool)
     lift_offs = np.zeros(n, dtype=int)
     no_contact = np.zeros(n, dtype=int)
     in_stop = np.zeros(n, dtype=bool)
@@ -244,7 +248,7 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     settle_step = s.settle_step
 
     def reduce(k0: int, rows: int) -> None:
-        nonlocal in_stop, in_gas, airborne
+        nonlocal in_stop, in_gas, airborne, beyond
         q, v, a = buf_q[:rows], buf_v[:rows], buf_a[:rows]
         xs, xu, xr = q[:, lay.sprung_qpos], q[:, lay.unsprung_qpos], q[:, lay.road_qpos]
         vs, vu = v[:, lay.sprung_dof], v[:, lay.unsprung_dof]
@@ -269,6 +273,8 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
         stop = (x > coeffs.x_comp) | (x < -coeffs.x_ext)
         c, in_stop = count_entries(stop, in_stop)
         stop_hits[:] += c
+        c, beyond = count_entries((x > coeffs.travel_comp) | (x < -coeffs.travel_ext), beyond)
+        stroke_hits[:] += c
         c, in_gas = count_entries(gas_limit_exceeded(x, coeffs), in_gas)
         gas_hits[:] += c
         air = unilateral & (tire <= 0.0)
@@ -317,6 +323,7 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     window = max(stats["sma"].count, 1)
     tr = _assemble_traces(kept, s, coeffs) if traces else None
     return BatchResult(metrics=metrics, stable=stable, end_stop_hits=stop_hits, gas_limit_hits=gas_hits,
+                       stroke_exceedances=stroke_hits,
                        max_compression=max_comp, max_extension=max_ext,
                        contact_loss_fraction=no_contact / window, lift_off_events=lift_offs,
                        settings=s, traces=tr,

@@ -31,7 +31,8 @@ class StrutCoefficients:
     static_load: gas force at equilibrium N; v0: gas volume m^3; a2: rod area m^2; r: polytropic
     exponent; x_gas_lim: compression m where the gas force goes linear; f_gas_lim: gas force N there;
     k_gas_lim: its slope N/m; x_comp, x_ext: travel m to the bump / rebound stop (inf when stops are
-    off); k_stop: stop stiffness N/m; isothermal: True when every r == 1 (fast path).
+    off); k_stop: stop stiffness N/m; travel_comp, travel_ext: the stroke limits m whether or not
+    stops act there; isothermal: True when every r == 1 (fast path).
     """
 
     k_comp: np.ndarray
@@ -46,6 +47,8 @@ class StrutCoefficients:
     x_comp: np.ndarray
     x_ext: np.ndarray
     k_stop: np.ndarray
+    travel_comp: np.ndarray
+    travel_ext: np.ndarray
     isothermal: bool
 
     @property
@@ -83,7 +86,9 @@ class StrutCoefficients:
         k_stop = np.where(stops, [s.stop_stiffness for s in struts], 0.0)
         return cls(k_comp=k_comp, k_reb=k_reb, static_load=load, v0=v0, a2=a2, r=r,
                    x_gas_lim=x_gas_lim, f_gas_lim=f_gas_lim, k_gas_lim=k_gas_lim,
-                   x_comp=x_comp, x_ext=x_ext, k_stop=k_stop, isothermal=bool(np.all(r == 1.0)))
+                   x_comp=x_comp, x_ext=x_ext, k_stop=k_stop,
+                   travel_comp=np.array([s.compression_travel for s in struts]),
+                   travel_ext=np.array([s.extension_travel for s in struts]), isothermal=bool(np.all(r == 1.0)))
 
 
 def valve_open(xdot: np.ndarray) -> np.ndarray:
