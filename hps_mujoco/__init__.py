@@ -1,7 +1,8 @@
 """hps-mujoco: a MuJoCo testbed for hydro-pneumatic suspension (HPS) design of heavy vehicles.
 
 Physics (:mod:`.strut`, :mod:`.params`, :mod:`.roads`, :mod:`.metrics`) is plain NumPy; MuJoCo is
-used by :mod:`.model`, :mod:`.passive` and :mod:`.rollout`.
+used by :mod:`.model`, :mod:`.hfield` (heightfield road mode), :mod:`.passive`, :mod:`.rollout` and
+:mod:`.rig` (the strut test bench).
 """
 
 from .params import ParameterError, QuarterVehicleParams, StrutParams

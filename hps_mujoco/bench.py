@@ -4,7 +4,10 @@
   vectorised passive callback (N = 1, 16, 64, 256);
 * ``naive``: the baseline to beat - one single-vehicle model and MjData per candidate, each with a
   scalar Python strut callback, stepped one after the other, recording the same state per step;
-* ``floor_64``: the batched model at N = 64 stepped by the same loop with no callback at all.
+* ``floor_64``: the batched model at N = 64 stepped by the same loop with no callback at all;
+* ``hfield_N``: the heightfield road mode (``road_mode="hfield"``: the vehicles drive at 10 m/s over
+  a MuJoCo heightfield, :mod:`hps_mujoco.hfield`) with N candidates in one model (N = 1, 16, 64),
+  beside the plate mode's ``batched_N``.
 
 Absolute timings depend on the machine and its load; the ratios are what to compare. Each figure
 is the best of ``repeats`` runs.
@@ -28,6 +31,7 @@ from .rollout import RolloutSettings, simulate_batch
 
 BENCH_ROAD = SineRoad(amplitude=0.02, frequency=1.5)
 BATCH_SIZES = (1, 16, 64, 256)
+HFIELD_BATCH_SIZES = (1, 16, 64)
 NAIVE_CANDIDATES = 16
 
 
@@ -37,13 +41,15 @@ def _designs(n: int) -> list[StrutParams]:
     return [StrutParams().with_design(0.012 * a, 0.008 * (2 - a), 0.080 * (0.5 + a / 2)) for a in f]
 
 
-def time_batched(n: int, steps: int, dt: float, integrator: str, callback: bool = True) -> float:
-    """Wall time per candidate-step, us, of one batched rollout of ``steps`` steps."""
+def time_batched(n: int, steps: int, dt: float, integrator: str, callback: bool = True,
+                 road_mode: str = "plate") -> float:
+    """Wall time per candidate-step, us, of one batched rollout of ``steps`` steps (``road_mode``
+    plate or hfield; the compile is done by a warm-up run and not timed)."""
     s = RolloutSettings(duration=steps * dt, settle=0.0, dt=dt, integrator=integrator)
     struts = _designs(n)
-    simulate_batch(struts, BENCH_ROAD, settings=s, strut_callback=callback)   # warm-up + compile cache
+    simulate_batch(struts, BENCH_ROAD, settings=s, strut_callback=callback, road_mode=road_mode)   # warm-up
     t0 = time.perf_counter()
-    simulate_batch(struts, BENCH_ROAD, settings=s, strut_callback=callback)
+    simulate_batch(struts, BENCH_ROAD, settings=s, strut_callback=callback, road_mode=road_mode)
     return (time.perf_counter() - t0) / (n * steps) * 1e6
 
 
@@ -106,10 +112,14 @@ def run_bench(steps: int = 2000, repeats: int = 3, dt: float = 1e-3, integrator:
     us["naive"] = min(time_naive(NAIVE_CANDIDATES, steps, dt, integrator) for _ in range(repeats))
     say("floor N=64 (no callback)")
     us["floor_64"] = min(time_batched(64, steps, dt, integrator, callback=False) for _ in range(repeats))
+    for n in HFIELD_BATCH_SIZES:
+        say(f"heightfield road N={n}")
+        us[f"hfield_{n}"] = min(time_batched(n, steps, dt, integrator, road_mode="hfield") for _ in range(repeats))
     return {
         "us_per_candidate_step": us,
         "ratios": {"naive_over_batched_64": us["naive"] / us["batched_64"],
-                   "batched_64_over_floor_64": us["batched_64"] / us["floor_64"]},
+                   "batched_64_over_floor_64": us["batched_64"] / us["floor_64"],
+                   "hfield_64_over_batched_64": us["hfield_64"] / us["batched_64"]},
         "settings": {"steps": steps, "repeats": repeats, "dt": dt, "integrator": integrator,
                      "naive_candidates": NAIVE_CANDIDATES, "road": BENCH_ROAD.describe()},
     }

@@ -63,7 +63,7 @@ def _add_road_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("road and time")
     g.add_argument("--road", default="iso8608:C",
                    help="iso8608:CLASS (A-H) | bump[:HEIGHT_M,LENGTH_M] | sine:AMP_M,FREQ_HZ | file:PATH.csv "
-                        "(header time_s,elevation_m); default iso8608:C")
+                        "(header time_s,elevation_m, or distance_m,elevation_m); default iso8608:C")
     g.add_argument("--road-generator", choices=("white-noise", "harmonic"), default="white-noise",
                    help="ISO road generator: the paper's filtered white noise (eq. 18; its DTL depends on dt) "
                         "or band-limited harmonic superposition (0.011-2.83 cycles/m)")
@@ -98,6 +98,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help="save a rerun recording (traces, 3-D boxes, default layout); open it with `rerun PATH.rrd`")
     sim.add_argument("--rerun-decimate", type=int, default=1, metavar="N",
                      help="keep every N-th sample in the recording (1; 5 makes a 22 s run ~1.3 MB per design)")
+    sim.add_argument("--road-mode", choices=("plate", "hfield"), default="plate",
+                     help="plate: the road moves a plate under the standing wheel (the paper's excitation); "
+                          "hfield: the vehicle drives at the road's speed over a MuJoCo heightfield built from "
+                          "the road profile, with a unilateral tire (default plate)")
+    sim.add_argument("--hfield-spacing", type=_finite("--hfield-spacing", 0.0), default=None,
+                     help="heightfield grid spacing m, at most speed x dt (default speed x dt)")
     sim.set_defaults(func=cmd_simulate)
 
     opt = sub.add_parser("optimise", help="optimise (d0, dv1, h0) with IMOPSO, MOPSO or NSGA-II (section 4)")
@@ -156,6 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
     cal = sub.add_parser("calibrate", help="fit r and the road roughness to the paper's initial columns")
     cal.add_argument("--out", type=Path, default=None, help="write the result JSON here (default: print it)")
     cal.set_defaults(func=cmd_calibrate)
+
+    from .rig import add_rig_parser
+    add_rig_parser(sub)
 
     bench = sub.add_parser("bench", help="microseconds per candidate-step: batched vs naive vs no-callback floor")
     bench.add_argument("--json", action="store_true", help="print JSON")
@@ -229,7 +238,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     update, close = _progress_bar(not a.no_progress, "simulate")
     try:
         res = simulate_batch(struts, road, vehicle, settings, traces=a.traces is not None or a.rerun is not None,
-                             progress=update)
+                             progress=update, road_mode=a.road_mode, speed=a.speed, hfield_spacing=a.hfield_spacing)
     finally:
         close()
     rows = []
@@ -284,6 +293,7 @@ def format_table(rows: list[dict], road: str, settings) -> str:
             ("end_stop_hits", "end-stop hits", "-", 1, "{}"),
             ("gas_limit_hits", "gas-limit hits", "-", 1, "{}"),
             ("stroke_exceedances", "stroke exceeded (60/75 mm)", "-", 1, "{}"),
+            ("contact_loss_fraction", "time without tire contact", "%", 100.0, "{:.2f}"),
             ("lift_off_events", "tire lift-offs", "-", 1, "{}"),
             ("stable", "stable", "-", 1, "{}")]
     label_w = max(len(f"{lbl} [{u}]") for _, lbl, u, _, _ in spec)
@@ -500,6 +510,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hps: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:          # e.g. `hps simulate --json | head`
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

@@ -16,6 +16,22 @@ Generators (all random ones take a seed; the same seed gives the same road):
   (a measured profile from a CSV file with header ``time_s,elevation_m``, linearly interpolated).
 
 ISO 8608 classes A-H are given by name (geometric-mean Gd(n0), n0 = 0.1 cycles/m).
+
+Spatial forms (the heightfield road mode, :mod:`hps_mujoco.hfield`): every generator also gives its
+elevation as a function of the distance s (m) travelled, ``profile(s)``, such that
+``elevation(t) == profile(v t)`` for the speed v it is driven at:
+
+* :class:`FilteredWhiteNoiseRoad`, :class:`HarmonicIsoRoad`, :class:`BumpRoad` carry their own speed:
+  ``profile(s)`` (the white-noise samples then lie every ``speed * dt`` m; the bump starts at
+  ``speed * start_time`` m);
+* :class:`SineRoad` and :class:`SampledRoad` are defined in time only: ``profile(s, speed)``
+  (a sine of wavelength speed / frequency; the samples stretched to distances speed * time_s);
+* :class:`SampledProfile` is a measured profile in distance, read from a CSV with header
+  ``distance_m,elevation_m`` (``file:PATH.csv`` detects the header), driven at a speed
+  (``--speed``, default 10 m/s): ``profile(s)``; as a :class:`SampledRoad` it has time_s = s / speed.
+
+:func:`spatial_profile` returns (profile function, speed) for any road and :func:`distance_span`
+the distances over which a sampled road has data.
 """
 
 from __future__ import annotations
@@ -24,7 +40,7 @@ import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Callable, Protocol
 
 import numpy as np
 
@@ -119,6 +135,10 @@ class FilteredWhiteNoiseRoad:
         grid = np.arange(self.samples.size) * self.dt
         return np.interp(np.asarray(t, dtype=float), grid, self.samples)
 
+    def profile(self, distance: np.ndarray) -> np.ndarray:
+        """Elevation m at distances s m: the samples lie every ``speed * dt`` m, x_r(s) = x_r(t = s / v)."""
+        return self.elevation(np.asarray(distance, dtype=float) / self.speed)
+
     def describe(self) -> str:
         return (f"filtered white noise (eq. 18), Gq = {self.gq:.3g} m^3, v = {self.speed:g} m/s, "
                 f"noise intensity {self.noise_intensity:g}, dt = {self.dt:g} s, seed {self.seed}")
@@ -201,6 +221,12 @@ class BumpRoad:
         on = (tau >= 0) & (tau <= self.length / self.speed)
         return np.where(on, self.height / 2 * (1 - np.cos(2 * np.pi * self.speed * tau / self.length)), 0.0)
 
+    def profile(self, distance: np.ndarray) -> np.ndarray:
+        """Elevation m at distances s m: the bump spans [v t0, v t0 + l] m."""
+        sig = np.asarray(distance, dtype=float) - self.speed * self.start_time
+        on = (sig >= 0) & (sig <= self.length)
+        return np.where(on, self.height / 2 * (1 - np.cos(2 * np.pi * sig / self.length)), 0.0)
+
     def describe(self) -> str:
         return (f"bump A = {self.height:g} m, l = {self.length:g} m, v = {self.speed:g} m/s, "
                 f"starting at t = {self.start_time:g} s")
@@ -220,6 +246,11 @@ class SineRoad:
 
     def elevation(self, t: np.ndarray) -> np.ndarray:
         return self.amplitude * np.sin(2 * np.pi * self.frequency * np.asarray(t, dtype=float))
+
+    def profile(self, distance: np.ndarray, speed: float) -> np.ndarray:
+        """Elevation m at distances s m for a vehicle at ``speed`` m/s: wavelength speed / frequency."""
+        v = _positive("speed (m/s)", speed, 200.0)
+        return self.amplitude * np.sin(2 * np.pi * self.frequency * np.asarray(distance, dtype=float) / v)
 
     def describe(self) -> str:
         return f"sine, amplitude {self.amplitude:g} m, {self.frequency:g} Hz"
@@ -284,12 +315,156 @@ class SampledRoad:
     def elevation(self, t: np.ndarray) -> np.ndarray:
         return np.interp(np.asarray(t, dtype=float), self.time, self.values)
 
+    def profile(self, distance: np.ndarray, speed: float) -> np.ndarray:
+        """Elevation m at distances s m for a vehicle at ``speed`` m/s: the samples at speed * time_s."""
+        v = _positive("speed (m/s)", speed, 200.0)
+        return np.interp(np.asarray(distance, dtype=float) / v, self.time, self.values)
+
     def describe(self) -> str:
         return f"{self.source}, {self.time.size} samples over {self.time[0]:g}-{self.time[-1]:g} s"
 
 
+@dataclass(frozen=True)
+class SampledProfile(SampledRoad):
+    """A measured road profile in distance, driven at ``speed`` m/s: strictly increasing distances
+    m and elevations m, linearly interpolated; ``profile(s)`` in distance, ``elevation(t)`` =
+    ``profile(speed t)``. As a :class:`SampledRoad` its ``time`` is distance / speed (s).
+
+    Build it with :meth:`from_samples` or :meth:`from_csv` (header ``distance_m,elevation_m``).
+    Outside the sampled span the rollouts refuse to run (a profile shorter than the drive).
+    """
+
+    distance: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    speed: float = PAPER_SPEED
+
+    def __post_init__(self) -> None:
+        s = np.asarray(self.distance, dtype=float)
+        z = np.asarray(self.values, dtype=float)
+        if s.ndim != 1 or s.shape != z.shape or s.size < 2:
+            raise ParameterError(f"{self.source}: need at least two (distance_m, elevation_m) rows")
+        if not np.all(np.isfinite(s)):
+            raise ParameterError(f"{self.source}: distance_m contains NaN or inf")
+        bad = np.nonzero(np.diff(s) <= 0)[0]
+        if bad.size:
+            raise ParameterError(f"{self.source}: distance_m must be strictly increasing (row {bad[0] + 3} "
+                                 f"has {s[bad[0] + 1]!r} after {s[bad[0]]!r})")
+        v = _positive("speed (m/s)", self.speed, 200.0)
+        object.__setattr__(self, "distance", s)
+        object.__setattr__(self, "speed", v)
+        object.__setattr__(self, "time", s / v)
+        super().__post_init__()
+
+    @classmethod
+    def from_samples(cls, distance: np.ndarray, values: np.ndarray, speed: float = PAPER_SPEED,
+                     source: str = "samples") -> "SampledProfile":
+        """Profile from distances m (strictly increasing) and elevations m, driven at ``speed`` m/s."""
+        return cls(time=np.asarray(distance, dtype=float), values=np.asarray(values, dtype=float),
+                   source=source, distance=np.asarray(distance, dtype=float), speed=speed)
+
+    @classmethod
+    def from_csv(cls, path: str | Path, speed: float = PAPER_SPEED) -> "SampledProfile":  # type: ignore[override]
+        """Read a CSV with header ``distance_m,elevation_m`` (extra columns ignored), driven at ``speed`` m/s."""
+        s, z, src = _read_two_columns(path, "distance_m")
+        return cls.from_samples(s, z, speed=speed, source=src)
+
+    def profile(self, distance: np.ndarray, speed: float | None = None) -> np.ndarray:  # type: ignore[override]
+        """Elevation m at distances s m (linear interpolation); ``speed`` is ignored (the profile is spatial)."""
+        return np.interp(np.asarray(distance, dtype=float), self.distance, self.values)
+
+    def elevation(self, t: np.ndarray) -> np.ndarray:
+        return self.profile(self.speed * np.asarray(t, dtype=float))
+
+    def describe(self) -> str:
+        return (f"{self.source}, {self.distance.size} samples over {self.distance[0]:g}-{self.distance[-1]:g} m "
+                f"at {self.speed:g} m/s")
+
+
+def _read_two_columns(path: str | Path, xname: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """(x, elevation, source) from a CSV whose header has ``xname`` and ``elevation_m``."""
+    p = Path(path)
+    src = f"road file {str(p)!r}"
+    if not p.is_file():
+        raise ParameterError(f"road file {str(p)!r} does not exist")
+    with p.open(newline="") as fh:
+        reader = csv.reader(fh)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise ParameterError(f"road file {str(p)!r} is empty") from None
+        missing = [c for c in (xname, "elevation_m") if c not in header]
+        if missing:
+            raise ParameterError(f"road file {str(p)!r} lacks column(s) {', '.join(missing)} "
+                                 f"(header must be {xname},elevation_m)")
+        ix, iz = header.index(xname), header.index("elevation_m")
+        xs, zs = [], []
+        for row_no, row in enumerate(reader, start=2):
+            if not row or all(not c.strip() for c in row):
+                continue
+            try:
+                xs.append(float(row[ix]))
+                zs.append(float(row[iz]))
+            except (ValueError, IndexError):
+                raise ParameterError(f"road file {str(p)!r} row {row_no}: non-numeric or missing cell "
+                                     f"in {xname}/elevation_m: {row!r}") from None
+    z = np.array(zs)
+    if not np.all(np.isfinite(z)):
+        raise ParameterError(f"{src}: elevation_m contains NaN or inf")
+    return np.array(xs), z, src
+
+
+def _csv_header(path: str | Path) -> list[str]:
+    """Header cells of a CSV file ([] if it is missing or empty)."""
+    p = Path(path)
+    if not p.is_file():
+        return []
+    with p.open(newline="") as fh:
+        try:
+            return [h.strip() for h in next(csv.reader(fh))]
+        except StopIteration:
+            return []
+
+
+def spatial_profile(road: Road, speed: float | None = None) -> tuple[Callable[[np.ndarray], np.ndarray], float]:
+    """(profile, v): the road's elevation m as a function of distance s m, and the speed v m/s at
+    which driving it reproduces the plate mode's ``road.elevation(t) == profile(v t)``.
+
+    Roads with their own speed (white noise, harmonic, bump, sampled profile) are driven at it; a
+    different ``speed`` is an error. Time-only roads (sine, time-sampled) are driven at ``speed``
+    (default 10 m/s, the paper's).
+    """
+    own = getattr(road, "speed", None)
+    if own is not None:
+        if speed is not None and not math.isclose(float(speed), float(own), rel_tol=1e-9):
+            raise ParameterError(f"speed = {speed!r} m/s differs from the road's own speed {own:g} m/s "
+                                 f"(the road {road.describe()} is generated for that speed)")
+        return road.profile, float(own)     # type: ignore[attr-defined]
+    v = PAPER_SPEED if speed is None else _positive("speed (m/s)", speed, 200.0)
+    if isinstance(road, (SineRoad, SampledRoad)):
+        return (lambda s: road.profile(s, v)), v
+    return (lambda s: road.elevation(np.asarray(s, dtype=float) / v)), v
+
+
+def distance_span(road: Road, speed: float) -> tuple[float, float]:
+    """Distances (m) over which a sampled road has data when driven at ``speed`` m/s; (-inf, inf)
+    for the analytic generators (harmonic, bump, sine)."""
+    if isinstance(road, SampledProfile):
+        return float(road.distance[0]), float(road.distance[-1])
+    if isinstance(road, SampledRoad):
+        return float(road.time[0] * speed), float(road.time[-1] * speed)
+    if isinstance(road, FilteredWhiteNoiseRoad):
+        return 0.0, float((road.samples.size - 1) * road.dt * road.speed)
+    return -math.inf, math.inf
+
+
 def check_covers(road: Road, t_end: float) -> None:
     """Raise if a sampled road does not cover [0, t_end] s (a profile shorter than the drive)."""
+    if isinstance(road, SampledProfile):
+        need = road.speed * t_end
+        if road.distance[0] > 0 or road.distance[-1] < need * (1 - 1e-12):
+            raise ParameterError(f"{road.source} covers {road.distance[0]:g}-{road.distance[-1]:g} m but the drive "
+                                 f"needs 0-{need:g} m ({t_end:g} s at {road.speed:g} m/s; shorten --duration or "
+                                 f"extend the profile)")
+        return
     if isinstance(road, SampledRoad):
         if road.time[0] > 0 or road.time[-1] < t_end:
             raise ParameterError(f"{road.source} covers {road.time[0]:g}-{road.time[-1]:g} s but the run "
@@ -303,7 +478,8 @@ def parse_road(spec: str, *, speed: float | None, duration: float, dt: float, se
                generator: str = "white-noise", noise_intensity: float = 0.5,
                gq: float | None = None, bump_start: float = 0.0) -> Road:
     """Build a road from a CLI spec: ``iso8608:CLASS``, ``bump[:HEIGHT_M,LENGTH_M]``,
-    ``sine:AMP_M,FREQ_HZ`` or ``file:PATH.csv``.
+    ``sine:AMP_M,FREQ_HZ`` or ``file:PATH.csv`` (header ``time_s,elevation_m``, or
+    ``distance_m,elevation_m`` for a profile in distance driven at ``speed``, default 10 m/s).
 
     ``speed`` m/s defaults to 10 m/s (ISO roads) or 25 km/h (bump); ``generator`` picks the ISO
     generator (``white-noise`` = eq. 18, or ``harmonic``); ``gq`` m^3 overrides the class value.
@@ -331,6 +507,12 @@ def parse_road(spec: str, *, speed: float | None, duration: float, dt: float, se
     if kind == "file":
         if not arg:
             raise ParameterError("road 'file:' needs a path, e.g. file:profile.csv")
+        header = _csv_header(arg)
+        if "distance_m" in header and "time_s" not in header:
+            return SampledProfile.from_csv(arg, speed=PAPER_SPEED if speed is None else speed)
+        if header and "time_s" not in header:
+            raise ParameterError(f"road file {arg!r} lacks column(s) time_s or distance_m "
+                                 f"(header must be time_s,elevation_m or distance_m,elevation_m)")
         return SampledRoad.from_csv(arg)
     raise ParameterError(f"road {spec!r} is not one of iso8608:CLASS, bump, sine:AMP_M,FREQ_HZ, file:PATH.csv")
 

@@ -5,6 +5,11 @@ One model holds N attached copies of the quarter vehicle on its actuated plate
 forces per step. Every copy sees the same road. The state is recorded in chunks and reduced to
 metrics as it goes, so memory stays bounded unless full traces are requested.
 
+Road modes: ``plate`` (default, the paper's excitation: the road moves a plate under a standing
+wheel) and ``hfield`` (the vehicle drives forward at speed v over a MuJoCo heightfield built from the
+road's spatial profile, :mod:`hps_mujoco.hfield`; its tire is always unilateral). Both share the
+recording and the reduction to metrics below; only the model and the per-step drive differ.
+
 Timing: the sample k of every signal is at t_k = k dt: the state before step k, the sensors MuJoCo
 evaluated from it (also for RK4, whose final ``qacc`` is not the acceleration at t_k), and the
 road under it. Metrics cover t_k >= settle. Sprung mass acceleration is ``qacc`` (Euler,
@@ -21,6 +26,7 @@ from typing import Callable, Sequence
 import mujoco
 import numpy as np
 
+from .hfield import HfieldBatchLayout, HfieldRoad, build_hfield_batch, hfield_surface_height, make_hfield_road
 from .metrics import METRIC_KEYS, RunningStats, count_entries
 from .model import PlateBatchLayout, as_index, build_plate_batch, check_integrator, check_timestep
 from .params import ParameterError, QuarterVehicleParams, StrutParams
@@ -32,6 +38,7 @@ from .strut import StrutCoefficients, gas_limit_exceeded, strut_force_parts
 UNSTABLE_DEFLECTION_M = 0.5
 UNSTABLE_VELOCITY_MPS = 10.0
 MAX_STEPS = 50_000_000
+ROAD_MODES = ("plate", "hfield")
 
 
 @dataclass(frozen=True)
@@ -170,6 +177,23 @@ def _cached_batch(vehicles: tuple[QuarterVehicleParams, ...], dt: float, integra
     return build_plate_batch(list(vehicles), dt=dt, integrator=integrator)
 
 
+_HFIELD_CACHE: dict[tuple, tuple[mujoco.MjModel, HfieldBatchLayout]] = {}
+_HFIELD_CACHE_SIZE = 4
+
+
+def _cached_hfield_batch(vehicles: tuple[QuarterVehicleParams, ...], dt: float, integrator: str,
+                         road: HfieldRoad) -> tuple[mujoco.MjModel, HfieldBatchLayout]:
+    # The heightfield is part of the model, so the key includes the road grid (by digest).
+    key = (vehicles, dt, integrator, road.digest, road.ncol)
+    hit = _HFIELD_CACHE.pop(key, None)
+    if hit is None:
+        hit = build_hfield_batch(list(vehicles), road, dt=dt, integrator=integrator)
+        while len(_HFIELD_CACHE) >= _HFIELD_CACHE_SIZE:
+            _HFIELD_CACHE.pop(next(iter(_HFIELD_CACHE)))
+    _HFIELD_CACHE[key] = hit          # most recently used last
+    return hit
+
+
 def _as_vehicles(vehicle: QuarterVehicleParams | Sequence[QuarterVehicleParams], n: int) -> tuple[QuarterVehicleParams, ...]:
     if isinstance(vehicle, QuarterVehicleParams):
         return (vehicle,) * n
@@ -183,34 +207,52 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
                    vehicle: QuarterVehicleParams | Sequence[QuarterVehicleParams] = QuarterVehicleParams(),
                    settings: RolloutSettings = RolloutSettings(), *, traces: bool = False,
                    progress: Callable[[float], None] | None = None,
-                   strut_callback: bool = True) -> BatchResult:
+                   strut_callback: bool = True, road_mode: str = "plate", speed: float | None = None,
+                   hfield_spacing: float | None = None) -> BatchResult:
     """Simulate ``len(struts)`` candidates on ``road``, all in one MuJoCo model.
 
     struts: one StrutParams per candidate; vehicle: one for all or one per candidate; settings:
     time settings; traces: also return full time histories; progress: called with the completed
     fraction after every chunk; strut_callback=False leaves the strut force out (benchmark floor).
+    road_mode: ``plate`` or ``hfield``; for ``hfield``, speed m/s is the drive speed of roads that
+    have none of their own (sine, time-sampled; default 10 m/s) and hfield_spacing m the grid
+    spacing (default speed * dt, at most that); both are unused by the plate mode.
     Returns a :class:`BatchResult`. A candidate that diverges is flagged unstable and frozen at
     equilibrium; the others keep their results.
     """
     n = len(struts)
     if n == 0:
         raise ParameterError("no candidates to simulate (need at least one strut design)")
+    if road_mode not in ROAD_MODES:
+        raise ParameterError(f"road_mode = {road_mode!r} is not one of {', '.join(ROAD_MODES)}")
     vehicles = _as_vehicles(vehicle, n)
     s = settings
     n_steps = s.n_steps
-    check_covers(road, n_steps * s.dt)
-    model, lay = _cached_batch(vehicles, s.dt, s.integrator)
+    hfield = road_mode == "hfield"
+    if hfield:
+        hroad = make_hfield_road(road, n_steps * s.dt, s.dt, speed=speed, spacing=hfield_spacing)
+        model, lay = _cached_hfield_batch(vehicles, s.dt, s.integrator, hroad)
+    else:
+        check_covers(road, n_steps * s.dt)
+        model, lay = _cached_batch(vehicles, s.dt, s.integrator)
     data = mujoco.MjData(model)
     mujoco.mj_fwdPosition(model, data)     # tendon lengths only: no passive stage, no foreign callback
     rest = data.ten_length[lay.strut_tendon].copy()         # strut length at static equilibrium
     coeffs = StrutCoefficients.from_params(list(struts), [v.static_strut_load for v in vehicles])
 
-    road_z = np.asarray(road.elevation(np.arange(n_steps + 1) * s.dt), dtype=float)
+    if hfield:
+        # the carriages drive at x = v t; the tire patches ride on the heightfield surface under the
+        # wheels (every lane holds the same profile, so one lane's surface serves all copies)
+        drive_x = np.arange(n_steps + 1) * s.dt * hroad.speed
+        road_z = hfield_surface_height(model, int(lay.road_geom[0]), drive_x, float(lay.lane_y[0]))
+    else:
+        road_z = np.asarray(road.elevation(np.arange(n_steps + 1) * s.dt), dtype=float)
     if road_z.shape != (n_steps + 1,) or not np.all(np.isfinite(road_z)):
         raise ParameterError(f"road {road.describe()} gave non-finite elevations")
     road_rate = np.diff(road_z) / s.dt
 
-    unilateral = np.array([v.tire_unilateral for v in vehicles])
+    # the heightfield tire is always unilateral; the plate tire is as the vehicle says
+    unilateral = np.ones(n, dtype=bool) if hfield else np.array([v.tire_unilateral for v in vehicles])
     handler = StrutHandler(model, data, lay.strut_tendon, rest, coeffs,
                            unilateral_tires=lay.tire_tendon[unilateral])
     road_q = data.qpos[as_index(lay.road_qpos)]
@@ -296,20 +338,41 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     with cb:
         j = 0
         k0 = 0
-        for k in range(n_steps):
-            road_q[:] = road_z[k]
-            road_v[:] = road_rate[k]
-            buf_q[j] = qpos
-            buf_v[j] = qvel
-            step(model, data)
-            buf_a[j] = acc_source
-            j += 1
-            if j == chunk or k == n_steps - 1:
-                reduce(k0, j)
-                k0 += j
-                j = 0
-                if progress is not None:
-                    progress((k + 1) / n_steps)
+        if not hfield:
+            for k in range(n_steps):
+                road_q[:] = road_z[k]
+                road_v[:] = road_rate[k]
+                buf_q[j] = qpos
+                buf_v[j] = qvel
+                step(model, data)
+                buf_a[j] = acc_source
+                j += 1
+                if j == chunk or k == n_steps - 1:
+                    reduce(k0, j)
+                    k0 += j
+                    j = 0
+                    if progress is not None:
+                        progress((k + 1) / n_steps)
+        else:
+            drive_q = data.qpos[as_index(lay.drive_qpos)]
+            drive_v = data.qvel[as_index(lay.drive_dof)]
+            v_drive = hroad.speed
+            for k in range(n_steps):
+                road_q[:] = road_z[k]
+                road_v[:] = road_rate[k]
+                drive_q[:] = drive_x[k]
+                drive_v[:] = v_drive
+                buf_q[j] = qpos
+                buf_v[j] = qvel
+                step(model, data)
+                buf_a[j] = acc_source
+                j += 1
+                if j == chunk or k == n_steps - 1:
+                    reduce(k0, j)
+                    k0 += j
+                    j = 0
+                    if progress is not None:
+                        progress((k + 1) / n_steps)
     if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number or data.warning[mujoco.mjtWarning.mjWARN_BADQPOS].number \
             or data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number:
         raise RuntimeError("MuJoCo reset the simulation after a non-finite state; results are invalid")
@@ -327,7 +390,8 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
                        max_compression=max_comp, max_extension=max_ext,
                        contact_loss_fraction=no_contact / window, lift_off_events=lift_offs,
                        settings=s, traces=tr,
-                       info={"road": road.describe(), "n_steps": n_steps, "n_candidates": n})
+                       info={"road": road.describe(), "n_steps": n_steps, "n_candidates": n, "road_mode": road_mode,
+                             **({"hfield": hroad.info()} if hfield else {})})
 
 
 class _null_context:

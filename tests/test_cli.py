@@ -159,6 +159,6 @@ def test_bench_json_keys(capsys):
     from hps_mujoco.bench import run_bench
     r = run_bench(steps=20, repeats=1)
     assert set(r["us_per_candidate_step"]) == {"batched_1", "batched_16", "batched_64", "batched_256",
-                                               "naive", "floor_64"}
-    assert set(r["ratios"]) == {"naive_over_batched_64", "batched_64_over_floor_64"}
+                                               "naive", "floor_64", "hfield_1", "hfield_16", "hfield_64"}
+    assert set(r["ratios"]) == {"naive_over_batched_64", "batched_64_over_floor_64", "hfield_64_over_batched_64"}
     assert all(v > 0 for v in r["us_per_candidate_step"].values())
