@@ -31,9 +31,12 @@ def count_entries(flags: np.ndarray, previous: np.ndarray | None = None) -> tupl
     """
     f = np.asarray(flags, dtype=bool)
     prev = np.zeros(f.shape[1], dtype=bool) if previous is None else np.asarray(previous, dtype=bool)
-    stacked = np.vstack([prev[None, :], f])
-    counts = np.sum(stacked[1:] & ~stacked[:-1], axis=0)
-    return counts, (f[-1] if f.shape[0] else prev)
+    if f.shape[0] == 0:
+        return np.zeros(f.shape[1], dtype=int), prev
+    counts = (f[0] & ~prev).astype(int)
+    if f.shape[0] > 1 and f.any():
+        counts += np.count_nonzero(f[1:] & ~f[:-1], axis=0)
+    return counts, f[-1].copy()
 
 
 @dataclass

@@ -131,8 +131,13 @@ class StrutHandler:
         self._rest = np.asarray(rest_length, dtype=float)
         self._terms = [(data.qfrc_passive[as_index(dof)], coef) for dof, coef in
                        fixed_tendon_terms(model, np.asarray(strut_tendons))]
-        self._unit = [np.all(coef == 1.0) for _, coef in self._terms]
-        self._neg_unit = [np.all(coef == -1.0) for _, coef in self._terms]
+        self._pair = None
+        if len(self._terms) == 2:
+            (qa, ca), (qb, cb) = self._terms
+            if np.all(ca == 1.0) and np.all(cb == -1.0):
+                self._pair = (qa, qb)
+            elif np.all(ca == -1.0) and np.all(cb == 1.0):
+                self._pair = (qb, qa)
         self._tires = None
         if unilateral_tires is not None and len(unilateral_tires):
             t = np.asarray(unilateral_tires)
@@ -147,12 +152,12 @@ class StrutHandler:
         np.negative(self._velocity, out=xdot)
         self._clip(xdot, vlo, vhi, out=xdot)
         f = self._kernel(x, xdot)
-        for (qf, coef), unit, neg in zip(self._terms, self._unit, self._neg_unit):
-            if unit:
-                qf += f
-            elif neg:
-                qf -= f
-            else:
+        if self._pair is not None:          # the usual strut: +1 on one joint, -1 on the other
+            plus, minus = self._pair
+            plus += f
+            minus -= f
+        else:
+            for qf, coef in self._terms:
                 qf += coef * f
         if self._tires is not None:
             length, spring_length, k, terms = self._tires

@@ -19,6 +19,7 @@ implicitfast) or the body accelerometer's reading minus g (RK4).
 from __future__ import annotations
 
 import math
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Callable, Sequence
@@ -289,7 +290,11 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     static_tire = lay.tire_stiffness * lay.tire_spring_length
     settle_step = s.settle_step
 
+    any_unilateral = bool(unilateral.any())
+    stops_at_travel = bool(np.all(coeffs.x_comp == coeffs.travel_comp) and np.all(coeffs.x_ext == coeffs.travel_ext))
+
     def reduce(k0: int, rows: int) -> None:
+        # reduce a chunk of recorded samples to the running metrics and event counts
         nonlocal in_stop, in_gas, airborne, beyond
         q, v, a = buf_q[:rows], buf_v[:rows], buf_a[:rows]
         xs, xu, xr = q[:, lay.sprung_qpos], q[:, lay.unsprung_qpos], q[:, lay.road_qpos]
@@ -299,12 +304,14 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
         x = rest - srs                               # compression
         xdot = vu - vs
         tire = lay.tire_stiffness * (lay.tire_spring_length - (xu - xr))
-        tire = np.where(unilateral, np.maximum(tire, 0.0), tire)
+        if any_unilateral:
+            tire = np.where(unilateral, np.maximum(tire, 0.0), tire)
         dtl = tire - static_tire
-        diverged = ~np.all(np.isfinite(q[:, :]) , axis=0)[lay.sprung_qpos] | ~(
-            np.all(np.abs(x) < UNSTABLE_DEFLECTION_M, axis=0) & np.all(np.abs(xdot) < UNSTABLE_VELOCITY_MPS, axis=0)
-            & np.all(np.isfinite(sma), axis=0))
-        newly = diverged & stable
+        x_hi, x_lo = x.max(axis=0), x.min(axis=0)
+        # NaN fails every comparison, so a non-finite sample counts as divergence too
+        ok = ((np.maximum(x_hi, -x_lo) < UNSTABLE_DEFLECTION_M)
+              & (np.abs(xdot).max(axis=0) < UNSTABLE_VELOCITY_MPS) & np.isfinite(sma.sum(axis=0)))
+        newly = ~ok & stable
         if newly.any():
             stable[newly] = False
             # freeze the diverged copies at equilibrium so they stay bounded for the rest of the run
@@ -312,67 +319,58 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
             qpos[lay.unsprung_qpos[newly]] = 0.0
             qvel[lay.sprung_dof[newly]] = 0.0
             qvel[lay.unsprung_dof[newly]] = 0.0
-        stop = (x > coeffs.x_comp) | (x < -coeffs.x_ext)
-        c, in_stop = count_entries(stop, in_stop)
-        stop_hits[:] += c
-        c, beyond = count_entries((x > coeffs.travel_comp) | (x < -coeffs.travel_ext), beyond)
-        stroke_hits[:] += c
-        c, in_gas = count_entries(gas_limit_exceeded(x, coeffs), in_gas)
-        gas_hits[:] += c
-        air = unilateral & (tire <= 0.0)
-        c, airborne = count_entries(air, airborne)
-        lift_offs[:] += c
-        np.maximum(max_comp, x.max(axis=0), out=max_comp)
-        np.maximum(max_ext, (-x).max(axis=0), out=max_ext)
+        # event counts; each test is skipped when no candidate can have crossed in this chunk
+        if np.any(x_hi > coeffs.travel_comp) or np.any(x_lo < -coeffs.travel_ext) or beyond.any():
+            c, beyond = count_entries((x > coeffs.travel_comp) | (x < -coeffs.travel_ext), beyond)
+            stroke_hits[:] += c
+            if stops_at_travel:
+                stop_hits[:] += c
+        if not stops_at_travel and (np.any(x_hi > coeffs.x_comp) or np.any(x_lo < -coeffs.x_ext) or in_stop.any()):
+            c, in_stop = count_entries((x > coeffs.x_comp) | (x < -coeffs.x_ext), in_stop)
+            stop_hits[:] += c
+        if np.any(x_hi > coeffs.x_gas_lim) or in_gas.any():
+            c, in_gas = count_entries(gas_limit_exceeded(x, coeffs), in_gas)
+            gas_hits[:] += c
+        air = None
+        if any_unilateral:
+            air = unilateral & (tire <= 0.0)
+            c, airborne = count_entries(air, airborne)
+            lift_offs[:] += c
+        np.maximum(max_comp, x_hi, out=max_comp)
+        np.maximum(max_ext, -x_lo, out=max_ext)
         w0 = max(0, settle_step - k0)
         if w0 < rows:
             stats["sma"].update(sma[w0:])
             stats["dtl"].update(dtl[w0:])
             stats["srs"].update(srs[w0:])
-            no_contact[:] += air[w0:].sum(axis=0)
+            if air is not None:
+                no_contact[:] += air[w0:].sum(axis=0)
         if traces:
             kept.append(dict(road=xr[:, 0].copy(), xs=xs.copy(), xu=xu.copy(), vs=vs.copy(), vu=vu.copy(),
                              sma=sma.copy(), dtl=dtl, tire=tire, srs=srs, x=x, xdot=xdot))
 
-    cb = passive_forces(data, handler) if strut_callback else _null_context()
-    with cb:
+    # joints whose motion is prescribed before every step: (view into qpos/qvel, value per step)
+    prescribed = [(road_q, road_z), (road_v, road_rate)]
+    if hfield:
+        prescribed += [(data.qpos[as_index(lay.drive_qpos)], drive_x),
+                       (data.qvel[as_index(lay.drive_dof)], np.full(n_steps, hroad.speed))]
+    with passive_forces(data, handler) if strut_callback else nullcontext():
         j = 0
         k0 = 0
-        if not hfield:
-            for k in range(n_steps):
-                road_q[:] = road_z[k]
-                road_v[:] = road_rate[k]
-                buf_q[j] = qpos
-                buf_v[j] = qvel
-                step(model, data)
-                buf_a[j] = acc_source
-                j += 1
-                if j == chunk or k == n_steps - 1:
-                    reduce(k0, j)
-                    k0 += j
-                    j = 0
-                    if progress is not None:
-                        progress((k + 1) / n_steps)
-        else:
-            drive_q = data.qpos[as_index(lay.drive_qpos)]
-            drive_v = data.qvel[as_index(lay.drive_dof)]
-            v_drive = hroad.speed
-            for k in range(n_steps):
-                road_q[:] = road_z[k]
-                road_v[:] = road_rate[k]
-                drive_q[:] = drive_x[k]
-                drive_v[:] = v_drive
-                buf_q[j] = qpos
-                buf_v[j] = qvel
-                step(model, data)
-                buf_a[j] = acc_source
-                j += 1
-                if j == chunk or k == n_steps - 1:
-                    reduce(k0, j)
-                    k0 += j
-                    j = 0
-                    if progress is not None:
-                        progress((k + 1) / n_steps)
+        for k in range(n_steps):
+            for view, values in prescribed:
+                view[:] = values[k]
+            buf_q[j] = qpos
+            buf_v[j] = qvel
+            step(model, data)
+            buf_a[j] = acc_source
+            j += 1
+            if j == chunk or k == n_steps - 1:
+                reduce(k0, j)
+                k0 += j
+                j = 0
+                if progress is not None:
+                    progress((k + 1) / n_steps)
     if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number or data.warning[mujoco.mjtWarning.mjWARN_BADQPOS].number \
             or data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number:
         raise RuntimeError("MuJoCo reset the simulation after a non-finite state; results are invalid")
@@ -392,14 +390,6 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
                        settings=s, traces=tr,
                        info={"road": road.describe(), "n_steps": n_steps, "n_candidates": n, "road_mode": road_mode,
                              **({"hfield": hroad.info()} if hfield else {})})
-
-
-class _null_context:
-    def __enter__(self) -> None:
-        return None
-
-    def __exit__(self, *exc: object) -> None:
-        return None
 
 
 def _assemble_traces(kept: list[dict[str, np.ndarray]], s: RolloutSettings, coeffs: StrutCoefficients) -> Traces:

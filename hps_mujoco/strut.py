@@ -129,24 +129,14 @@ def gas_limit_exceeded(x: np.ndarray, c: StrutCoefficients) -> np.ndarray:
 
 
 def strut_force(x: np.ndarray, xdot: np.ndarray, c: StrutCoefficients) -> np.ndarray:
-    """Total extension force F = Fc + Fk (+ end stops) N (eq. 16), shape of ``x``.
+    """Total extension force F = Fc + Fk (+ end stops) N (eq. 16), shape (n,).
 
-    This is the hot path of every rollout: it is written with few array operations.
+    Evaluated by :class:`StrutForceKernel`, the same code the MuJoCo callback runs every step.
     """
-    xdot = np.asarray(xdot, dtype=float)
-    x = np.asarray(x, dtype=float)
-    f = np.where(xdot >= 0, c.k_comp, c.k_reb)
-    f *= xdot
-    f *= np.abs(xdot)
-    xc = np.minimum(x, c.x_gas_lim)
-    ratio = c.v0 / (c.v0 - c.a2 * xc)
-    if c.isothermal:
-        f += c.static_load * ratio
-    else:
-        f += c.static_load * ratio**c.r
-    f += c.k_gas_lim * (x - xc)
-    f += c.k_stop * (x - np.clip(x, -c.x_ext, c.x_comp))
-    return f
+    x, xdot = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(xdot, dtype=float))
+    if x.shape != (c.n,):
+        return damping_force(xdot, c) + gas_force(x, c) + end_stop_force(x, c)   # any broadcast shape
+    return StrutForceKernel(c)(x, xdot).copy()
 
 
 class StrutForceKernel:
@@ -154,7 +144,7 @@ class StrutForceKernel:
 
     Holds preallocated work arrays of shape (n,), so a call allocates nothing; NumPy's per-call
     overhead dominates at the batch sizes used here, so the number of array operations is kept
-    small (about 18). ``kernel(x, xdot)`` returns a buffer that the next call overwrites.
+    small (13 to 17). ``kernel(x, xdot)`` returns a buffer that the next call overwrites.
     """
 
     def __init__(self, c: StrutCoefficients) -> None:
@@ -163,23 +153,25 @@ class StrutForceKernel:
         self._f = np.empty(n)
         self._t = np.empty(n)
         self._u = np.empty(n)
-        self._k = np.empty(n)
-        self._open = np.empty(n, dtype=bool)
-        self._zero = np.zeros(n)
+        # Fc = k xdot |xdot| with k = k_comp (xdot >= 0) or k_reb (xdot < 0) is, without a branch,
+        # xdot (k_avg |xdot| + k_half xdot) with k_avg, k_half the mean and half-difference
+        self._k_avg = (c.k_comp + c.k_reb) / 2
+        self._k_half = (c.k_comp - c.k_reb) / 2
         self._load_v0 = c.static_load * c.v0
         self._neg_ext = -c.x_ext
+        self._stops = bool(np.any(c.k_stop > 0))
         self._clip = np._core.umath.clip   # the ufunc: np.clip's wrapper costs ~2 us per call
 
     def __call__(self, x: np.ndarray, xdot: np.ndarray) -> np.ndarray:
-        c, f, t, u, k = self.c, self._f, self._t, self._u, self._k
-        # damping (eq. 9): k xdot |xdot|, k by valve state
-        np.greater_equal(xdot, self._zero, out=self._open)
-        np.copyto(k, c.k_reb)
-        np.copyto(k, c.k_comp, where=self._open)
+        """Total force N for deflections ``x`` m and rates ``xdot`` m/s, each (n,)."""
+        c, f, t, u = self.c, self._f, self._t, self._u
+        # damping (eq. 9, check valve open in compression)
         np.abs(xdot, out=t)
-        np.multiply(t, xdot, out=t)
-        np.multiply(t, k, out=f)
-        # gas spring (eq. 15) up to its limit, then linear
+        np.multiply(t, self._k_avg, out=t)
+        np.multiply(xdot, self._k_half, out=u)
+        np.add(t, u, out=t)
+        np.multiply(t, xdot, out=f)
+        # gas spring (eq. 15) up to its validity limit, then linear
         np.minimum(x, c.x_gas_lim, out=u)
         np.multiply(u, c.a2, out=t)
         np.subtract(c.v0, t, out=t)
@@ -193,11 +185,12 @@ class StrutForceKernel:
         np.subtract(x, u, out=u)
         np.multiply(u, c.k_gas_lim, out=u)
         np.add(f, u, out=f)
-        # end stops
-        self._clip(x, self._neg_ext, c.x_comp, out=t)
-        np.subtract(x, t, out=t)
-        np.multiply(t, c.k_stop, out=t)
-        np.add(f, t, out=f)
+        # end stops (skipped when no strut of the batch has any)
+        if self._stops:
+            self._clip(x, self._neg_ext, c.x_comp, out=t)
+            np.subtract(x, t, out=t)
+            np.multiply(t, c.k_stop, out=t)
+            np.add(f, t, out=f)
         return f
 
 

@@ -220,7 +220,9 @@ def test_kernel_equals_strut_force_on_random_inputs():
             xdot = rng.standard_normal(len(group)) * rng.choice([0.01, 0.5, 5.0])
             xdot[rng.random(len(group)) < 0.1] = 0.0
             got = kern(x, xdot).copy()
-            np.testing.assert_allclose(got, strut_force(x, xdot, c), rtol=1e-12, atol=1e-9)
+            # against the part-by-part functions (separate code from the kernel's branch-free form)
+            parts = damping_force(xdot, c) + gas_force(x, c) + end_stop_force(x, c)
+            np.testing.assert_allclose(got, parts, rtol=1e-12, atol=1e-9)
         assert not np.shares_memory(x, got)
 
 
