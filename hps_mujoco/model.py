@@ -33,7 +33,7 @@ COPY_SPACING_M = 3.0  # lateral spacing of the copies in a batch, m (visual only
 # acceleration at the start of the step; the rollout reads qacc otherwise.
 _D = mujoco.mjtDisableBit
 PLATE_DISABLE = (_D.mjDSBL_CONSTRAINT | _D.mjDSBL_CONTACT | _D.mjDSBL_EULERDAMP | _D.mjDSBL_ACTUATION
-                 | _D.mjDSBL_REFSAFE | _D.mjDSBL_FILTERPARENT | _D.mjDSBL_MIDPHASE | _D.mjDSBL_DAMPER)
+                 | _D.mjDSBL_REFSAFE | _D.mjDSBL_FILTERPARENT | _D.mjDSBL_MIDPHASE)
 
 
 def mjcf_path(name: str) -> Path:

@@ -11,6 +11,7 @@ recorded in the returned settings).  Run r of every algorithm uses seed ``seed +
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -123,8 +124,18 @@ def run_table2(
     return {"settings": settings, "results": results}
 
 
+def _paper_cell(alg: str, func: str, stat: str) -> str:
+    v = PAPER_TABLE2.get(alg, {}).get(func, {}).get(stat)
+    if v is None:
+        return "-"
+    return "?" if math.isnan(v) else f"{v:.3g}"
+
+
 def format_table2(table: dict, include_paper: bool = True) -> str:
-    """Markdown table in the layout of the paper's Table 2 (optionally with the paper's values)."""
+    """Markdown table in the layout of the paper's Table 2 (optionally with the paper's values).
+
+    "?" marks a paper value that the text extraction garbled (see ``PAPER_TABLE2_RAW``).
+    """
     algs = table["settings"]["algorithms"]
     funcs = list(table["results"].keys())
     head = "| Algorithm | Statistic | " + " | ".join(funcs)
@@ -135,9 +146,7 @@ def format_table2(table: dict, include_paper: bool = True) -> str:
         for stat, label in (("best", "Best value"), ("mean", "Mean value"), ("std", "Standard deviation")):
             cells = [f"{table['results'][f][alg][stat]:.3g}" for f in funcs]
             if include_paper:
-                cells += [
-                    f"{PAPER_TABLE2[alg][f][stat]:.3g}" if alg in PAPER_TABLE2 else "-" for f in funcs
-                ]
+                cells += [_paper_cell(alg, f, stat) for f in funcs]
             lines.append(f"| {ALGORITHM_LABELS.get(alg, alg)} | {label} | " + " | ".join(cells) + " |")
     s = table["settings"]
     lines.append("")

@@ -66,8 +66,9 @@ evaluations.
 Further design choices (not in the paper, kept explicit; chosen with ``optimise/bench_zdt.py``):
     * ``random_factors="particle"``: r1 and r2 are drawn once per particle and generation (as in
       jMetal's SMPSO) instead of once per dimension (Coello; ``"dimension"``).  This is the single
-      most effective choice on ZDT1-3 (see the ablation in the report of bench_zdt).  ``MOPSO``
-      shares it, so IMOPSO vs MOPSO isolates the three improvements of the paper.
+      most effective choice: with per-dimension factors the median HV over 10 seeds at 25,000
+      evaluations drops from 0.871 / 0.537 / 1.328 to 0.467 / 0.128 / 0.708 on ZDT1 / 2 / 3.
+      ``MOPSO`` shares it, so IMOPSO vs MOPSO isolates the three improvements of the paper.
     * velocity clamping to ``max_velocity_rate * (xu - xl)`` per dimension (0.5, as SMPSO);
     * boundary handling: clip the position, multiply the offending velocity component by
       ``boundary_velocity`` (-1 = reverse, as Coello; 0 = stop);
@@ -389,7 +390,6 @@ class IMOPSO(Algorithm):
         self.F: np.ndarray | None = None  # (n, n_obj) current objectives
         self.CV: np.ndarray | None = None  # (n,) current violations
         self.pbest_X = self.pbest_F = self.pbest_CV = None
-        self.pbest_pop: Population | None = None
         self.grid: GridArchive | None = None
         self.archive_pop: Population | None = None
         # last generation's adaptive quantities, for inspection / logging
@@ -466,7 +466,6 @@ class IMOPSO(Algorithm):
         self.X, self.F, self.CV = X.copy(), F.copy(), CV.copy()
         self.V = np.zeros_like(X)  # Coello: velocities start at 0
         self.pbest_X, self.pbest_F, self.pbest_CV = X.copy(), F.copy(), CV.copy()
-        self.pbest_pop = infills.copy()
         self._update_archive(infills)
 
     def _infill(self) -> Population:
@@ -561,8 +560,6 @@ class IMOPSO(Algorithm):
             self.pbest_X[idx] = X[idx]
             self.pbest_F[idx] = F[idx]
             self.pbest_CV[idx] = CV[idx]
-            for i in idx:
-                self.pbest_pop[i] = infills[i]
 
         self._update_archive(infills)
 

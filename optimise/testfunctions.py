@@ -41,7 +41,9 @@ class Zakharov(Problem):
 
     def __init__(self, n_var: int = 30, domain: tuple[float, float] = ZAKHAROV_DOMAIN) -> None:
         self.domain = (float(domain[0]), float(domain[1]))
-        super().__init__(n_var=n_var, n_obj=1, n_ieq_constr=0, xl=self.domain[0], xu=self.domain[1], vtype=float)
+        super().__init__(
+            n_var=n_var, n_obj=1, n_ieq_constr=0, xl=self.domain[0], xu=self.domain[1], vtype=float
+        )
 
     def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         out["F"] = zakharov(x)[:, None]
@@ -55,7 +57,9 @@ class Griewank(Problem):
 
     def __init__(self, n_var: int = 30, domain: tuple[float, float] = GRIEWANK_PAPER_DOMAIN) -> None:
         self.domain = (float(domain[0]), float(domain[1]))
-        super().__init__(n_var=n_var, n_obj=1, n_ieq_constr=0, xl=self.domain[0], xu=self.domain[1], vtype=float)
+        super().__init__(
+            n_var=n_var, n_obj=1, n_ieq_constr=0, xl=self.domain[0], xu=self.domain[1], vtype=float
+        )
 
     def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         out["F"] = griewank(x)[:, None]

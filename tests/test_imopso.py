@@ -387,3 +387,17 @@ def test_truncation_removes_from_crowded_cubes() -> None:
     assert {0.3, 0.5, 0.7, 1.0} <= kept  # isolated members survive
     assert 0.0 in kept  # the extreme member of the crowded cube is protected
     assert len(kept & set(np.round(np.linspace(0.0, 0.02, 5), 6))) == 2
+
+
+# ============================================================================ quality goal (slow)
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["zdt1", "zdt2", "zdt3"])
+def test_zdt_hypervolume_not_below_nsga2_at_25000_evaluations(name: str) -> None:
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    problem = get_problem(name)
+    hv = HV(ref_point=HV_REF)
+    seeds = range(3)
+    h_i = [hv(minimize(problem, IMOPSO(pop_size=100), ("n_gen", 250), seed=s).F) for s in seeds]
+    h_n = [hv(minimize(problem, NSGA2(pop_size=100), ("n_gen", 250), seed=s).F) for s in seeds]
+    assert np.median(h_i) >= np.median(h_n)
