@@ -73,7 +73,7 @@ import mujoco
 import numpy as np
 
 from .model import (COPY_SPACING_M, PLATE_DISABLE, PlateBatchLayout, _D, check_integrator, check_timestep,
-                    copy_prefix, mjcf_path)
+                    copy_prefix, mjcf_path, sensor_indices)
 from .params import ParameterError, QuarterVehicleParams
 from .roads import Road, distance_span, spatial_profile
 
@@ -266,7 +266,7 @@ def build_hfield_batch(vehicles: Sequence[QuarterVehicleParams], road: HfieldRoa
         strut_tendon=strut, tire_tendon=tire,
         tire_stiffness=model.tendon_stiffness[tire].copy(),
         tire_spring_length=model.tendon_lengthspring[tire, 0].copy(),
-        accelerometer_z=model.sensor_adr[ids(mujoco.mjtObj.mjOBJ_SENSOR, "sprung_accelerometer")] + 2,
+        **sensor_indices(model, n),
         drive_qpos=model.jnt_qposadr[jx].copy(), drive_dof=model.jnt_dofadr[jx].copy(),
         road_geom=ids(mujoco.mjtObj.mjOBJ_GEOM, "road"), contact_site=ids(mujoco.mjtObj.mjOBJ_SITE, "tire_contact"),
         lane_y=lane_y, road=road)

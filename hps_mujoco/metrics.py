@@ -54,14 +54,15 @@ class RunningStats:
         self.lo = np.full(self.n, np.inf)
         self.hi = np.full(self.n, -np.inf)
 
-    def update(self, chunk: np.ndarray) -> None:
-        """Add the rows of a (t, n) chunk."""
+    def update(self, chunk: np.ndarray, extremes: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Add the rows of a (t, n) chunk; ``extremes`` = its column (min, max) if already known."""
         if chunk.shape[0] == 0:
             return
         self.count += chunk.shape[0]
         self.sumsq += np.einsum("ij,ij->j", chunk, chunk)
-        np.minimum(self.lo, chunk.min(axis=0), out=self.lo)
-        np.maximum(self.hi, chunk.max(axis=0), out=self.hi)
+        lo, hi = extremes if extremes is not None else (chunk.min(axis=0), chunk.max(axis=0))
+        np.minimum(self.lo, lo, out=self.lo)
+        np.maximum(self.hi, hi, out=self.hi)
 
     @property
     def rms(self) -> np.ndarray:

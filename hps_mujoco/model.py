@@ -52,7 +52,9 @@ class PlateBatchLayout:
 
     road_qpos / road_dof: the plate joint; sprung_dof / unsprung_dof: body and wheel joints;
     strut_tendon / tire_tendon: tendon ids; tire_stiffness N/m and tire_spring_length m per copy;
-    accelerometer_z: sensordata index of the body accelerometer's vertical reading (m/s^2, + g at rest).
+    accelerometer_z: sensordata index of the body accelerometer's vertical reading (m/s^2, + g at rest);
+    strut_length_sensor / strut_rate_sensor / tire_length_sensor: sensordata indices of the tendon
+    sensors (m, m/s, m), which RK4 evaluates at the start of the step.
     """
 
     n: int
@@ -67,6 +69,9 @@ class PlateBatchLayout:
     tire_stiffness: np.ndarray
     tire_spring_length: np.ndarray
     accelerometer_z: np.ndarray
+    strut_length_sensor: np.ndarray
+    strut_rate_sensor: np.ndarray
+    tire_length_sensor: np.ndarray
 
 
 def check_timestep(dt: float) -> float:
@@ -137,8 +142,17 @@ def build_plate_batch(vehicles: Sequence[QuarterVehicleParams], dt: float = 1e-3
         strut_tendon=strut, tire_tendon=tire,
         tire_stiffness=model.tendon_stiffness[tire].copy(),
         tire_spring_length=model.tendon_lengthspring[tire, 0].copy(),
-        accelerometer_z=model.sensor_adr[ids(mujoco.mjtObj.mjOBJ_SENSOR, "sprung_accelerometer")] + 2)
+        **sensor_indices(model, n))
     return model, layout
+
+
+def sensor_indices(model: mujoco.MjModel, n: int) -> dict[str, np.ndarray]:
+    """sensordata indices of each copy's accelerometer (vertical axis) and tendon sensors."""
+    def adr(name: str) -> np.ndarray:
+        return model.sensor_adr[[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, copy_prefix(i) + name)
+                                 for i in range(n)]].copy()
+    return {"accelerometer_z": adr("sprung_accelerometer") + 2, "strut_length_sensor": adr("strut_length"),
+            "strut_rate_sensor": adr("strut_rate"), "tire_length_sensor": adr("tire_length")}
 
 
 def as_index(idx: np.ndarray) -> slice | np.ndarray:

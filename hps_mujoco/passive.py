@@ -40,6 +40,26 @@ def _dispatch(m: mujoco.MjModel, d: mujoco.MjData) -> None:
         _previous(m, d)
 
 
+def _direct(key: int, handler: Handler) -> Handler:
+    """The installed callback while one handler is registered: an address check instead of the
+    dictionary dispatch (this runs every step)."""
+    def callback(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if d._address == key:
+            handler(m, d)
+        else:
+            _dispatch(m, d)
+    return callback
+
+
+def _install() -> None:
+    # called with _cond held whenever the set of handlers changes
+    if len(_handlers) == 1:
+        (key, handler), = _handlers.items()
+        mujoco.set_mjcb_passive(_direct(key, handler))
+    elif _handlers:
+        mujoco.set_mjcb_passive(_dispatch)
+
+
 @contextmanager
 def passive_forces(data: mujoco.MjData, handler: Handler) -> Iterator[None]:
     """Route MuJoCo's passive callback to ``handler`` for ``data`` while the block runs."""
@@ -50,9 +70,9 @@ def passive_forces(data: mujoco.MjData, handler: Handler) -> Iterator[None]:
             raise RuntimeError("this MjData already has a passive handler registered")
         if not _handlers:
             _previous = mujoco.get_mjcb_passive()
-            mujoco.set_mjcb_passive(_dispatch)
         _handlers[key] = handler
         _owners[key] = threading.get_ident()
+        _install()
     try:
         yield
     finally:
@@ -62,6 +82,8 @@ def passive_forces(data: mujoco.MjData, handler: Handler) -> Iterator[None]:
             if not _handlers:
                 mujoco.set_mjcb_passive(_previous)
                 _previous = None
+            else:
+                _install()
             _cond.notify_all()
 
 

@@ -260,17 +260,26 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     road_v = data.qvel[as_index(lay.road_dof)]
 
     chunk = max(1, min(int(s.chunk_steps), n_steps))
-    buf_q = np.empty((chunk, model.nq))
-    buf_v = np.empty((chunk, model.nv))
-    # sprung mass acceleration at t_k: MuJoCo's qacc after an Euler/implicitfast step is the one
-    # computed from the state at t_k; after RK4 it is not, so RK4 reads the body accelerometer
-    # (sensors are evaluated at t_k) and subtracts g (it reads proper acceleration).
+    # Recorded every step, as (chunk, n) buffers, the few quantities the metrics need: strut length
+    # and rate, tire length, sprung mass acceleration, all at t_k. They are read after mj_step:
+    # with Euler/implicitfast, MuJoCo's ten_length, ten_velocity and qacc are then the ones computed
+    # from the state at t_k; after RK4 they belong to its last stage, so RK4 reads the tendon
+    # sensors and the body accelerometer instead (sensors are evaluated in the first stage, at t_k;
+    # the accelerometer reads proper acceleration, so g is subtracted). Full qpos/qvel rows (the
+    # state at t_k, before the step) are recorded only for traces.
     if s.integrator == "rk4":
-        acc_source, acc_index, acc_offset = data.sensordata, lay.accelerometer_z, vehicles[0].gravity
+        sd = data.sensordata
+        measured = [sd[as_index(lay.strut_length_sensor)], sd[as_index(lay.strut_rate_sensor)],
+                    sd[as_index(lay.tire_length_sensor)], sd[as_index(lay.accelerometer_z)]]
+        acc_offset = vehicles[0].gravity
     else:
-        acc_source, acc_index, acc_offset = data.qacc, lay.sprung_dof, 0.0
-    buf_a = np.empty((chunk, acc_source.shape[0]))
+        measured = [data.ten_length[as_index(lay.strut_tendon)], data.ten_velocity[as_index(lay.strut_tendon)],
+                    data.ten_length[as_index(lay.tire_tendon)], data.qacc[as_index(lay.sprung_dof)]]
+        acc_offset = 0.0
+    bufs = [np.empty((chunk, n)) for _ in measured]
+    after = list(zip(bufs, measured))
     qpos, qvel = data.qpos, data.qvel
+    before = [(np.empty((chunk, model.nq)), qpos), (np.empty((chunk, model.nv)), qvel)] if traces else []
     step = mujoco.mj_step
 
     stats = {k: RunningStats(n) for k in ("sma", "dtl", "srs")}
@@ -294,23 +303,22 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     stops_at_travel = bool(np.all(coeffs.x_comp == coeffs.travel_comp) and np.all(coeffs.x_ext == coeffs.travel_ext))
 
     def reduce(k0: int, rows: int) -> None:
-        # reduce a chunk of recorded samples to the running metrics and event counts
+        # reduce a chunk of recorded samples to the running metrics and event counts, with as few
+        # passes over the (rows, n) arrays as possible (this is a visible share of a rollout)
         nonlocal in_stop, in_gas, airborne, beyond
-        q, v, a = buf_q[:rows], buf_v[:rows], buf_a[:rows]
-        xs, xu, xr = q[:, lay.sprung_qpos], q[:, lay.unsprung_qpos], q[:, lay.road_qpos]
-        vs, vu = v[:, lay.sprung_dof], v[:, lay.unsprung_dof]
-        sma = a[:, acc_index] - acc_offset
-        srs = xs - xu
-        x = rest - srs                               # compression
-        xdot = vu - vs
-        tire = lay.tire_stiffness * (lay.tire_spring_length - (xu - xr))
+        strut_len, strut_rate, tire_len, acc = (b[:rows] for b in bufs)
+        sma = acc - acc_offset if acc_offset else acc
+        srs = strut_len - rest                       # x_s - x_u from equilibrium; compression x = -srs
+        tire = lay.tire_stiffness * (lay.tire_spring_length - tire_len)
         if any_unilateral:
             tire = np.where(unilateral, np.maximum(tire, 0.0), tire)
         dtl = tire - static_tire
-        x_hi, x_lo = x.max(axis=0), x.min(axis=0)
+        srs_lo, srs_hi = srs.min(axis=0), srs.max(axis=0)
+        x_hi, x_lo = -srs_lo, -srs_hi
+        v_lo, v_hi = strut_rate.min(axis=0), strut_rate.max(axis=0)
         # NaN fails every comparison, so a non-finite sample counts as divergence too
         ok = ((np.maximum(x_hi, -x_lo) < UNSTABLE_DEFLECTION_M)
-              & (np.abs(xdot).max(axis=0) < UNSTABLE_VELOCITY_MPS) & np.isfinite(sma.sum(axis=0)))
+              & (np.maximum(v_hi, -v_lo) < UNSTABLE_VELOCITY_MPS) & np.isfinite(sma.sum(axis=0)))
         newly = ~ok & stable
         if newly.any():
             stable[newly] = False
@@ -321,15 +329,17 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
             qvel[lay.unsprung_dof[newly]] = 0.0
         # event counts; each test is skipped when no candidate can have crossed in this chunk
         if np.any(x_hi > coeffs.travel_comp) or np.any(x_lo < -coeffs.travel_ext) or beyond.any():
+            x = -srs
             c, beyond = count_entries((x > coeffs.travel_comp) | (x < -coeffs.travel_ext), beyond)
             stroke_hits[:] += c
             if stops_at_travel:
                 stop_hits[:] += c
         if not stops_at_travel and (np.any(x_hi > coeffs.x_comp) or np.any(x_lo < -coeffs.x_ext) or in_stop.any()):
+            x = -srs
             c, in_stop = count_entries((x > coeffs.x_comp) | (x < -coeffs.x_ext), in_stop)
             stop_hits[:] += c
         if np.any(x_hi > coeffs.x_gas_lim) or in_gas.any():
-            c, in_gas = count_entries(gas_limit_exceeded(x, coeffs), in_gas)
+            c, in_gas = count_entries(gas_limit_exceeded(-srs, coeffs), in_gas)
             gas_hits[:] += c
         air = None
         if any_unilateral:
@@ -342,12 +352,14 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
         if w0 < rows:
             stats["sma"].update(sma[w0:])
             stats["dtl"].update(dtl[w0:])
-            stats["srs"].update(srs[w0:])
+            stats["srs"].update(srs[w0:], (srs_lo, srs_hi) if w0 == 0 else None)
             if air is not None:
                 no_contact[:] += air[w0:].sum(axis=0)
         if traces:
-            kept.append(dict(road=xr[:, 0].copy(), xs=xs.copy(), xu=xu.copy(), vs=vs.copy(), vu=vu.copy(),
-                             sma=sma.copy(), dtl=dtl, tire=tire, srs=srs, x=x, xdot=xdot))
+            q, v = before[0][0][:rows], before[1][0][:rows]
+            kept.append(dict(road=q[:, lay.road_qpos[0]].copy(), xs=q[:, lay.sprung_qpos], xu=q[:, lay.unsprung_qpos],
+                             vs=v[:, lay.sprung_dof], vu=v[:, lay.unsprung_dof], sma=np.array(sma), dtl=dtl,
+                             tire=tire, srs=srs, x=-srs, xdot=-strut_rate.copy()))
 
     # joints whose motion is prescribed before every step: (view into qpos/qvel, value per step)
     prescribed = [(road_q, road_z), (road_v, road_rate)]
@@ -360,10 +372,11 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
         for k in range(n_steps):
             for view, values in prescribed:
                 view[:] = values[k]
-            buf_q[j] = qpos
-            buf_v[j] = qvel
+            for buf, view in before:
+                buf[j] = view
             step(model, data)
-            buf_a[j] = acc_source
+            for buf, view in after:
+                buf[j] = view
             j += 1
             if j == chunk or k == n_steps - 1:
                 reduce(k0, j)

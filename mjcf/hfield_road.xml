@@ -41,4 +41,8 @@
       <joint joint="patch_z" coef="-1"/>
     </fixed>
   </tendon>
+  <sensor>
+    <!-- tire length x_u - x_road (m), evaluated at the start of each step -->
+    <tendonpos name="tire_length" tendon="tire"/>
+  </sensor>
 </mujoco>

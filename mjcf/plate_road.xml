@@ -28,4 +28,8 @@
       <joint joint="road_z" coef="-1"/>
     </fixed>
   </tendon>
+  <sensor>
+    <!-- tire length x_u - x_road (m), evaluated at the start of each step -->
+    <tendonpos name="tire_length" tendon="tire"/>
+  </sensor>
 </mujoco>

@@ -39,5 +39,8 @@
   <sensor>
     <!-- body accelerometer: proper acceleration, m/s^2; sprung mass acceleration = reading - g -->
     <accelerometer name="sprung_accelerometer" site="strut_top"/>
+    <!-- strut length x_s - x_u (m) and its rate (m/s), evaluated at the start of each step -->
+    <tendonpos name="strut_length" tendon="strut"/>
+    <tendonvel name="strut_rate" tendon="strut"/>
   </sensor>
 </mujoco>
