@@ -119,11 +119,11 @@ def fixed_tendon_terms(model: mujoco.MjModel, tendon_ids: np.ndarray) -> list[tu
     return terms
 
 
-# Inputs to the force are clipped to these bounds: the force then stays bounded even if a candidate
-# diverges, so its state cannot run away and reset the whole MjData (which would ruin the other
-# candidates of the batch). A candidate that gets near them is flagged unstable by the rollout.
-DEFLECTION_CLIP_M = 1.0
-VELOCITY_CLIP_MPS = 20.0
+# The strut force applied is clipped to this bound: it then stays bounded even if a candidate
+# diverges, so its state cannot run away exponentially and reset the whole MjData (which would
+# ruin the other candidates of the batch). 1e8 N is ~1000x the static load; a real rollout never
+# comes near it, and a diverging one is flagged unstable by the rollout.
+FORCE_CLIP_N = 1e8
 
 
 class StrutHandler:
@@ -140,17 +140,13 @@ class StrutHandler:
         if coeffs.n != len(strut_tendons):
             raise ValueError(f"{coeffs.n} strut coefficient sets for {len(strut_tendons)} strut tendons")
         self.coeffs = coeffs
-        self._kernel = StrutForceKernel(coeffs)
+        self._kernel = StrutForceKernel(coeffs, rest_length)
         n = coeffs.n
-        self._x = np.empty(n)
-        self._xdot = np.empty(n)
-        self._lim = (np.full(n, -DEFLECTION_CLIP_M), np.full(n, DEFLECTION_CLIP_M),
-                     np.full(n, -VELOCITY_CLIP_MPS), np.full(n, VELOCITY_CLIP_MPS))
+        self._f_lo, self._f_hi = np.full(n, -FORCE_CLIP_N), np.full(n, FORCE_CLIP_N)
         self._clip = np._core.umath.clip
         sel = as_index(strut_tendons)
         self._length = data.ten_length[sel]       # views into MjData: no copies in the hot path
         self._velocity = data.ten_velocity[sel]
-        self._rest = np.asarray(rest_length, dtype=float)
         self._terms = [(data.qfrc_passive[as_index(dof)], coef) for dof, coef in
                        fixed_tendon_terms(model, np.asarray(strut_tendons))]
         self._pair = None
@@ -168,12 +164,8 @@ class StrutHandler:
                            [(data.qfrc_passive[as_index(dof)], coef) for dof, coef in fixed_tendon_terms(model, t)])
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        x, xdot, (xlo, xhi, vlo, vhi) = self._x, self._xdot, self._lim
-        np.subtract(self._rest, self._length, out=x)
-        self._clip(x, xlo, xhi, out=x)
-        np.negative(self._velocity, out=xdot)
-        self._clip(xdot, vlo, vhi, out=xdot)
-        f = self._kernel(x, xdot)
+        f = self._kernel.from_length(self._length, self._velocity)
+        self._clip(f, self._f_lo, self._f_hi, out=f)
         if self._pair is not None:          # the usual strut: +1 on one joint, -1 on the other
             plus, minus = self._pair
             plus += f

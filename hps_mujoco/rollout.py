@@ -267,17 +267,20 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     # sensors and the body accelerometer instead (sensors are evaluated in the first stage, at t_k;
     # the accelerometer reads proper acceleration, so g is subtracted). Full qpos/qvel rows (the
     # state at t_k, before the step) are recorded only for traces.
+    # whole MjData arrays are copied (one contiguous copy each is cheaper than strided gathers);
+    # `signals` then picks each copy's entries out of a chunk by basic slicing
     if s.integrator == "rk4":
-        sd = data.sensordata
-        measured = [sd[as_index(lay.strut_length_sensor)], sd[as_index(lay.strut_rate_sensor)],
-                    sd[as_index(lay.tire_length_sensor)], sd[as_index(lay.accelerometer_z)]]
+        sources = [data.sensordata]
+        signals = [(0, as_index(lay.strut_length_sensor)), (0, as_index(lay.strut_rate_sensor)),
+                   (0, as_index(lay.tire_length_sensor)), (0, as_index(lay.accelerometer_z))]
         acc_offset = vehicles[0].gravity
     else:
-        measured = [data.ten_length[as_index(lay.strut_tendon)], data.ten_velocity[as_index(lay.strut_tendon)],
-                    data.ten_length[as_index(lay.tire_tendon)], data.qacc[as_index(lay.sprung_dof)]]
+        sources = [data.ten_length, data.ten_velocity, data.qacc]
+        signals = [(0, as_index(lay.strut_tendon)), (1, as_index(lay.strut_tendon)),
+                   (0, as_index(lay.tire_tendon)), (2, as_index(lay.sprung_dof))]
         acc_offset = 0.0
-    bufs = [np.empty((chunk, n)) for _ in measured]
-    after = list(zip(bufs, measured))
+    bufs = [np.empty((chunk, v.shape[0])) for v in sources]
+    after = list(zip(bufs, sources))
     qpos, qvel = data.qpos, data.qvel
     before = [(np.empty((chunk, model.nq)), qpos), (np.empty((chunk, model.nv)), qvel)] if traces else []
     step = mujoco.mj_step
@@ -306,7 +309,7 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
         # reduce a chunk of recorded samples to the running metrics and event counts, with as few
         # passes over the (rows, n) arrays as possible (this is a visible share of a rollout)
         nonlocal in_stop, in_gas, airborne, beyond
-        strut_len, strut_rate, tire_len, acc = (b[:rows] for b in bufs)
+        strut_len, strut_rate, tire_len, acc = (bufs[i][:rows, sel] for i, sel in signals)
         sma = acc - acc_offset if acc_offset else acc
         srs = strut_len - rest                       # x_s - x_u from equilibrium; compression x = -srs
         tire = lay.tire_stiffness * (lay.tire_spring_length - tire_len)

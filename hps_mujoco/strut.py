@@ -142,39 +142,54 @@ def strut_force(x: np.ndarray, xdot: np.ndarray, c: StrutCoefficients) -> np.nda
 class StrutForceKernel:
     """In-place evaluation of :func:`strut_force` for the per-step hot path.
 
-    Holds preallocated work arrays of shape (n,), so a call allocates nothing; NumPy's per-call
-    overhead dominates at the batch sizes used here, so the number of array operations is kept
-    small (13 to 17). ``kernel(x, xdot)`` returns a buffer that the next call overwrites.
+    Works in the coordinates MuJoCo provides: the strut's length L m (extension positive) and its
+    rate Ldot m/s, with rest_length (n,) the length at static equilibrium, so x = rest - L and
+    xdot = -Ldot. ``kernel.from_length(L, Ldot)`` returns the extension force N (n,) in a buffer
+    that the next call overwrites; ``kernel(x, xdot)`` takes deflections instead. Preallocated work
+    arrays mean a call allocates nothing: NumPy's per-call overhead dominates at the batch sizes
+    used here, so the number of array operations is kept small (13 to 17).
     """
 
-    def __init__(self, c: StrutCoefficients) -> None:
+    def __init__(self, c: StrutCoefficients, rest_length: np.ndarray | float = 0.0) -> None:
         self.c = c
         n = c.n
+        rest = np.broadcast_to(np.asarray(rest_length, dtype=float), (n,)).copy()
+        self._rest = rest
         self._f = np.empty(n)
         self._t = np.empty(n)
         self._u = np.empty(n)
-        # Fc = k xdot |xdot| with k = k_comp (xdot >= 0) or k_reb (xdot < 0) is, without a branch,
-        # xdot (k_avg |xdot| + k_half xdot) with k_avg, k_half the mean and half-difference
+        # Fc = k xdot |xdot| with k = k_comp (xdot >= 0) or k_reb (xdot < 0) is, without a branch
+        # and with xdot = -Ldot: Ldot (k_half Ldot - k_avg |Ldot|), k_avg and k_half being the mean
+        # and the half-difference of k_comp and k_reb
         self._k_avg = (c.k_comp + c.k_reb) / 2
         self._k_half = (c.k_comp - c.k_reb) / 2
+        # gas: V0 - A2 min(x, x_lim) = (V0 - A2 rest) + A2 max(L, rest - x_lim)
+        self._len_gas_lim = rest - c.x_gas_lim
+        self._v0_rest = c.v0 - c.a2 * rest
         self._load_v0 = c.static_load * c.v0
-        self._neg_ext = -c.x_ext
+        # stops: x - clip(x, -x_ext, x_comp) = clip(L, rest - x_comp, rest + x_ext) - L
+        self._len_lo = rest - c.x_comp
+        self._len_hi = rest + c.x_ext
         self._stops = bool(np.any(c.k_stop > 0))
         self._clip = np._core.umath.clip   # the ufunc: np.clip's wrapper costs ~2 us per call
 
     def __call__(self, x: np.ndarray, xdot: np.ndarray) -> np.ndarray:
         """Total force N for deflections ``x`` m and rates ``xdot`` m/s, each (n,)."""
+        return self.from_length(self._rest - np.asarray(x, dtype=float), -np.asarray(xdot, dtype=float))
+
+    def from_length(self, length: np.ndarray, rate: np.ndarray) -> np.ndarray:
+        """Total force N for strut lengths m and length rates m/s, each (n,)."""
         c, f, t, u = self.c, self._f, self._t, self._u
         # damping (eq. 9, check valve open in compression)
-        np.abs(xdot, out=t)
+        np.abs(rate, out=t)
         np.multiply(t, self._k_avg, out=t)
-        np.multiply(xdot, self._k_half, out=u)
-        np.add(t, u, out=t)
-        np.multiply(t, xdot, out=f)
+        np.multiply(rate, self._k_half, out=u)
+        np.subtract(u, t, out=u)
+        np.multiply(u, rate, out=f)
         # gas spring (eq. 15) up to its validity limit, then linear
-        np.minimum(x, c.x_gas_lim, out=u)
+        np.maximum(length, self._len_gas_lim, out=u)
         np.multiply(u, c.a2, out=t)
-        np.subtract(c.v0, t, out=t)
+        np.add(t, self._v0_rest, out=t)
         if c.isothermal:
             np.divide(self._load_v0, t, out=t)
         else:
@@ -182,13 +197,13 @@ class StrutForceKernel:
             np.power(t, c.r, out=t)
             np.multiply(t, c.static_load, out=t)
         np.add(f, t, out=f)
-        np.subtract(x, u, out=u)
+        np.subtract(u, length, out=u)
         np.multiply(u, c.k_gas_lim, out=u)
         np.add(f, u, out=f)
         # end stops (skipped when no strut of the batch has any)
         if self._stops:
-            self._clip(x, self._neg_ext, c.x_comp, out=t)
-            np.subtract(x, t, out=t)
+            self._clip(length, self._len_lo, self._len_hi, out=t)
+            np.subtract(t, length, out=t)
             np.multiply(t, c.k_stop, out=t)
             np.add(f, t, out=f)
         return f
