@@ -10,7 +10,7 @@
   beside the plate mode's ``batched_N``.
 
 Absolute timings depend on the machine and its load; the ratios are what to compare. Each figure
-is the best of ``repeats`` runs.
+is the best of ``repeats`` rounds, the configurations interleaved within each round.
 """
 
 from __future__ import annotations
@@ -104,17 +104,20 @@ def run_bench(steps: int = 2000, repeats: int = 3, dt: float = 1e-3, integrator:
               progress: Callable[[str], None] | None = None) -> dict:
     """Run all measurements; returns ``{"us_per_candidate_step": {...}, "ratios": {...}, "settings": {...}}``."""
     say = progress or (lambda msg: None)
-    us: dict[str, float] = {}
-    for n in BATCH_SIZES:
-        say(f"batched N={n}")
-        us[f"batched_{n}"] = min(time_batched(n, steps, dt, integrator) for _ in range(repeats))
-    say(f"naive ({NAIVE_CANDIDATES} candidates)")
-    us["naive"] = min(time_naive(NAIVE_CANDIDATES, steps, dt, integrator) for _ in range(repeats))
-    say("floor N=64 (no callback)")
-    us["floor_64"] = min(time_batched(64, steps, dt, integrator, callback=False) for _ in range(repeats))
-    for n in HFIELD_BATCH_SIZES:
-        say(f"heightfield road N={n}")
-        us[f"hfield_{n}"] = min(time_batched(n, steps, dt, integrator, road_mode="hfield") for _ in range(repeats))
+    # every configuration is measured once per round and the rounds are interleaved, so a slow
+    # spell of a noisy machine hits all of them alike; each figure is the best of its rounds
+    configs: dict[str, Callable[[], float]] = {f"batched_{n}": (lambda n=n: time_batched(n, steps, dt, integrator))
+                                               for n in BATCH_SIZES}
+    configs["naive"] = lambda: time_naive(NAIVE_CANDIDATES, steps, dt, integrator)
+    configs["floor_64"] = lambda: time_batched(64, steps, dt, integrator, callback=False)
+    configs.update({f"hfield_{n}": (lambda n=n: time_batched(n, steps, dt, integrator, road_mode="hfield"))
+                    for n in HFIELD_BATCH_SIZES})
+    runs: dict[str, list[float]] = {k: [] for k in configs}
+    for r in range(repeats):
+        say(f"round {r + 1}/{repeats}")
+        for name, run in configs.items():
+            runs[name].append(run())
+    us = {k: min(v) for k, v in runs.items()}
     return {
         "us_per_candidate_step": us,
         "ratios": {"naive_over_batched_64": us["naive"] / us["batched_64"],

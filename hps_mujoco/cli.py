@@ -169,7 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="microseconds per candidate-step: batched vs naive vs no-callback floor")
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.add_argument("--steps", type=int, default=2000, help="steps per measurement (2000)")
-    bench.add_argument("--repeats", type=int, default=3, help="repeats per measurement, best kept (3)")
+    bench.add_argument("--repeats", type=int, default=5, help="interleaved rounds, best kept (5)")
     bench.add_argument("--integrator", choices=("euler", "implicitfast", "rk4"), default="euler")
     bench.set_defaults(func=cmd_bench)
     return parser

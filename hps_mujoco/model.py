@@ -26,6 +26,7 @@ INTEGRATORS = {
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
 }
 COPY_SPACING_M = 3.0  # lateral spacing of the copies in a batch, m (visual only)
+SHARED_PREFIX = "road/"  # name prefix of the road plate shared by all copies of a plate batch
 
 # Pipeline stages the plate model does not use (no contacts, constraints, actuators or joint
 # damping). Skipping them halves the cost of mj_step for a batch (measured: 40 -> 20 us for
@@ -93,46 +94,61 @@ def check_integrator(name: str) -> int:
         raise ParameterError(f"integrator = {name!r} is not one of {sorted(INTEGRATORS)}") from None
 
 
-def _plate_unit(vehicle: QuarterVehicleParams) -> mujoco.MjSpec:
-    """One quarter vehicle on its road plate, with masses and tire from ``vehicle``."""
-    spec = mujoco.MjSpec.from_file(str(mjcf_path("plate_road.xml")))
+def _vehicle_unit(vehicle: QuarterVehicleParams) -> mujoco.MjSpec:
+    """One quarter vehicle (mjcf/quarter_vehicle.xml) with the masses of ``vehicle``."""
+    spec = mujoco.MjSpec.from_file(str(mjcf_path("quarter_vehicle.xml")))
     spec.geom("sprung_body").mass = vehicle.sprung_mass
     spec.geom("wheel").mass = vehicle.unsprung_mass
-    tire = spec.tendon("tire")
-    tire.stiffness = [vehicle.tire_stiffness, 0.0, 0.0]  # MuJoCo 4: linear term, no polynomial terms
-    length = vehicle.static_tire_load / vehicle.tire_stiffness
-    tire.springlength = [length, length]
     return spec
 
 
 def build_plate_batch(vehicles: Sequence[QuarterVehicleParams], dt: float = 1e-3,
                       integrator: str = "rk4") -> tuple[mujoco.MjModel, PlateBatchLayout]:
-    """Compile N = len(vehicles) quarter vehicles on actuated plates into one model.
+    """Compile N = len(vehicles) quarter vehicles standing on one actuated road plate.
 
-    Returns the model (gravity from the first vehicle, time step ``dt`` s) and its layout. Unused
-    pipeline stages are disabled (:data:`PLATE_DISABLE`); sensors run only with RK4.
+    Every copy sees the same road, so the copies share the plate of ``mjcf/plate_road.xml`` (one
+    prescribed joint instead of N: a third fewer degrees of freedom). Each copy ``c<i>/`` is
+    ``mjcf/quarter_vehicle.xml`` plus its own tire: a copy of plate_road.xml's ``tire`` tendon
+    (stiffness kt and spring length (ms + mu) g / kt from ``vehicles[i]``) between its wheel and
+    the plate, with its ``tire_length`` sensor. Returns the model (gravity from the first vehicle,
+    time step ``dt`` s) and its layout. Unused pipeline stages are disabled
+    (:data:`PLATE_DISABLE`); sensors run only with RK4.
     """
     if len(vehicles) == 0:
         raise ParameterError("a batch needs at least one candidate (n >= 1)")
     g = vehicles[0].gravity
     if any(v.gravity != g for v in vehicles):
         raise ParameterError("QuarterVehicleParams.gravity must be the same for every copy of a batch")
+    n = len(vehicles)
     scene = mujoco.MjSpec.from_file(str(mjcf_path("batch_scene.xml")))
     scene.option.timestep = check_timestep(dt)
     scene.option.integrator = check_integrator(integrator)
     scene.option.gravity = [0.0, 0.0, -g]
     scene.option.disableflags = PLATE_DISABLE | (0 if integrator == "rk4" else _D.mjDSBL_SENSOR)
+    road = mujoco.MjSpec.from_file(str(mjcf_path("plate_road.xml")))
+    template = road.tendon("tire")
+    plate = scene.worldbody.add_frame(pos=[COPY_SPACING_M * (n - 1) / 2, 0.0, 0.0]).attach_body(
+        road.body("road_plate"), SHARED_PREFIX, "")
+    plate.first_geom().size = [COPY_SPACING_M * n / 2, 0.6, 0.02]     # one plate under every copy
     for i, vehicle in enumerate(vehicles):
+        p = copy_prefix(i)
         frame = scene.worldbody.add_frame(pos=[COPY_SPACING_M * i, 0.0, 0.0])
-        scene.attach(_plate_unit(vehicle), frame=frame, prefix=copy_prefix(i))
+        scene.attach(_vehicle_unit(vehicle), frame=frame, prefix=p)
+        length = vehicle.static_tire_load / vehicle.tire_stiffness
+        tire = scene.add_tendon(name=p + "tire", stiffness=[vehicle.tire_stiffness, 0.0, 0.0],
+                                springlength=[length, length], damping=template.damping)
+        tire.wrap_joint(p + "unsprung_z", 1.0)
+        tire.wrap_joint(SHARED_PREFIX + "road_z", -1.0)
+        scene.add_sensor(name=p + "tire_length", type=mujoco.mjtSensor.mjSENS_TENDONPOS,
+                         objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=p + "tire")
     from .passive import compile_spec   # (passive imports this module)
     model = compile_spec(scene)
-    n = len(vehicles)
 
     def ids(kind: mujoco.mjtObj, name: str) -> np.ndarray:
         return np.array([mujoco.mj_name2id(model, kind, copy_prefix(i) + name) for i in range(n)])
 
-    jr, js, ju = (ids(mujoco.mjtObj.mjOBJ_JOINT, nm) for nm in ("road_z", "sprung_z", "unsprung_z"))
+    js, ju = (ids(mujoco.mjtObj.mjOBJ_JOINT, nm) for nm in ("sprung_z", "unsprung_z"))
+    jr = np.full(n, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, SHARED_PREFIX + "road_z"))
     strut = ids(mujoco.mjtObj.mjOBJ_TENDON, "strut")
     tire = ids(mujoco.mjtObj.mjOBJ_TENDON, "tire")
     layout = PlateBatchLayout(
@@ -159,7 +175,7 @@ def as_index(idx: np.ndarray) -> slice | np.ndarray:
     """A basic slice equivalent to the integer array ``idx`` when it is an arithmetic progression
     (views are much cheaper than fancy indexing in the per-step hot path), else ``idx`` itself."""
     idx = np.asarray(idx)
-    if idx.size == 1:
+    if idx.size == 1 or np.all(idx == idx[0]):     # one element (e.g. a plate shared by all copies)
         return slice(int(idx[0]), int(idx[0]) + 1)
     step = int(idx[1] - idx[0])
     if step > 0 and np.all(np.diff(idx) == step):

@@ -55,7 +55,8 @@ def _install() -> None:
     # called with _cond held whenever the set of handlers changes
     if len(_handlers) == 1:
         (key, handler), = _handlers.items()
-        mujoco.set_mjcb_passive(_direct(key, handler))
+        # a handler that checks the address itself needs no wrapper (one Python call less per step)
+        mujoco.set_mjcb_passive(handler if getattr(handler, "data_address", None) == key else _direct(key, handler))
     elif _handlers:
         mujoco.set_mjcb_passive(_dispatch)
 
@@ -136,10 +137,11 @@ class StrutHandler:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, strut_tendons: np.ndarray,
                  rest_length: np.ndarray, coeffs: StrutCoefficients,
-                 unilateral_tires: np.ndarray | None = None) -> None:
+                 unilateral_tires: np.ndarray | None = None, prescribed_dofs: np.ndarray | None = None) -> None:
         if coeffs.n != len(strut_tendons):
             raise ValueError(f"{coeffs.n} strut coefficient sets for {len(strut_tendons)} strut tendons")
         self.coeffs = coeffs
+        self.data_address = data._address
         self._kernel = StrutForceKernel(coeffs, rest_length)
         n = coeffs.n
         self._f_lo, self._f_hi = np.full(n, -FORCE_CLIP_N), np.full(n, FORCE_CLIP_N)
@@ -156,14 +158,27 @@ class StrutHandler:
                 self._pair = (qa, qb)
             elif np.all(ca == -1.0) and np.all(cb == 1.0):
                 self._pair = (qb, qa)
+        # prescribed joints (road plate, tire patches) keep only their gravity compensation: the
+        # tire springs' reaction on them is removed, so inside a multi-stage (RK4) step they move
+        # exactly on the straight line the rollout set, whatever the other candidates' forces
+        # (single-stage integrators need nothing: the rollout resets them before every step)
+        self._prescribed = None
+        if prescribed_dofs is not None and len(prescribed_dofs):
+            sel_p = as_index(np.unique(prescribed_dofs))
+            self._prescribed = (data.qfrc_passive[sel_p], data.qfrc_gravcomp[sel_p])
         self._tires = None
         if unilateral_tires is not None and len(unilateral_tires):
             t = np.asarray(unilateral_tires)
+            # a joint shared by several tires (the batch's road plate) takes the sum of their forces
+            terms = [(data.qfrc_passive[as_index(dof)], coef, len(set(dof.tolist())) < len(dof))
+                     for dof, coef in fixed_tendon_terms(model, t)]
             self._tires = (data.ten_length[as_index(t)], model.tendon_lengthspring[t, 0].copy(),
-                           model.tendon_stiffness[t].copy(),
-                           [(data.qfrc_passive[as_index(dof)], coef) for dof, coef in fixed_tendon_terms(model, t)])
+                           model.tendon_stiffness[t].copy(), terms)
 
     def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if d._address != self.data_address:      # installed directly: forward anything else
+            _dispatch(m, d)
+            return
         f = self._kernel.from_length(self._length, self._velocity)
         self._clip(f, self._f_lo, self._f_hi, out=f)
         if self._pair is not None:          # the usual strut: +1 on one joint, -1 on the other
@@ -176,5 +191,8 @@ class StrutHandler:
         if self._tires is not None:
             length, spring_length, k, terms = self._tires
             pull = k * np.maximum(length - spring_length, 0.0)   # cancels the spring's pull
-            for qf, coef in terms:
-                qf += coef * pull
+            for qf, coef, shared in terms:
+                qf += (coef * pull).sum() if shared else coef * pull
+        if self._prescribed is not None:
+            passive, gravcomp = self._prescribed
+            passive[:] = gravcomp

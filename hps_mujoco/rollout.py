@@ -255,7 +255,8 @@ def simulate_batch(struts: Sequence[StrutParams], road: Road,
     # the heightfield tire is always unilateral; the plate tire is as the vehicle says
     unilateral = np.ones(n, dtype=bool) if hfield else np.array([v.tire_unilateral for v in vehicles])
     handler = StrutHandler(model, data, lay.strut_tendon, rest, coeffs,
-                           unilateral_tires=lay.tire_tendon[unilateral])
+                           unilateral_tires=lay.tire_tendon[unilateral],
+                           prescribed_dofs=lay.road_dof if s.integrator == "rk4" else None)
     road_q = data.qpos[as_index(lay.road_qpos)]
     road_v = data.qvel[as_index(lay.road_dof)]
 

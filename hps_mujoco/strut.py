@@ -163,10 +163,11 @@ class StrutForceKernel:
         # and the half-difference of k_comp and k_reb
         self._k_avg = (c.k_comp + c.k_reb) / 2
         self._k_half = (c.k_comp - c.k_reb) / 2
-        # gas: V0 - A2 min(x, x_lim) = (V0 - A2 rest) + A2 max(L, rest - x_lim)
+        # gas: V0 / (V0 - A2 min(x, x_lim)) = (V0 / A2) / (max(L, rest - x_lim) + V0 / A2 - rest)
         self._len_gas_lim = rest - c.x_gas_lim
-        self._v0_rest = c.v0 - c.a2 * rest
-        self._load_v0 = c.static_load * c.v0
+        self._len_offset = c.v0 / c.a2 - rest
+        self._v0_a2 = c.v0 / c.a2
+        self._load_v0_a2 = c.static_load * c.v0 / c.a2
         # stops: x - clip(x, -x_ext, x_comp) = clip(L, rest - x_comp, rest + x_ext) - L
         self._len_lo = rest - c.x_comp
         self._len_hi = rest + c.x_ext
@@ -188,12 +189,11 @@ class StrutForceKernel:
         np.multiply(u, rate, out=f)
         # gas spring (eq. 15) up to its validity limit, then linear
         np.maximum(length, self._len_gas_lim, out=u)
-        np.multiply(u, c.a2, out=t)
-        np.add(t, self._v0_rest, out=t)
+        np.add(u, self._len_offset, out=t)
         if c.isothermal:
-            np.divide(self._load_v0, t, out=t)
+            np.divide(self._load_v0_a2, t, out=t)
         else:
-            np.divide(c.v0, t, out=t)
+            np.divide(self._v0_a2, t, out=t)
             np.power(t, c.r, out=t)
             np.multiply(t, c.static_load, out=t)
         np.add(f, t, out=f)
