@@ -9,13 +9,12 @@ command-line options win over the file.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import tomllib
-from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
+from .cliargs import finite as _finite
 from .params import ParameterError, QuarterVehicleParams, StrutParams
 
 
@@ -26,21 +25,6 @@ class UsageError(Exception):
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, no usage block
         raise UsageError(f"{self.prog}: error: {message}")
-
-
-def _finite(name: str, lo: float | None = None, lo_open: bool = True) -> Callable[[str], float]:
-    def conv(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        if lo is not None and (v <= lo if lo_open else v < lo):
-            raise argparse.ArgumentTypeError(f"{name} = {text} is outside the allowed range "
-                                             f"{'(' if lo_open else '['}{lo:g}, inf)")
-        return v
-    return conv
 
 
 def _add_common_model_options(p: argparse.ArgumentParser) -> None:
@@ -222,7 +206,7 @@ def _progress_bar(enabled: bool, desc: str):
 
 def cmd_simulate(a: argparse.Namespace) -> int:
     from .designs import read_designs_csv, struts_from_designs
-    from .output import check_writable, dumps, write_columns
+    from .output import check_writable, dumps
     from .rollout import simulate_batch
 
     strut, vehicle = model_from_args(a)

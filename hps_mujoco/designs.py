@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from .csvio import read_columns
 from .params import ParameterError, StrutParams
 
 DESIGN_COLUMNS = ("d0_mm", "dv1_mm", "h0_mm")
@@ -40,32 +40,11 @@ def strut_from_mm(d0_mm: float, dv1_mm: float, h0_mm: float, base: StrutParams =
 
 def read_designs_csv(path: str | Path) -> list[tuple[float, float, float]]:
     """Read designs from a CSV with header columns ``d0_mm,dv1_mm,h0_mm`` (others ignored)."""
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"batch file {str(p)!r} does not exist")
-    with p.open(newline="") as fh:
-        reader = csv.reader(fh)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise ParameterError(f"batch file {str(p)!r} is empty") from None
-        missing = [c for c in DESIGN_COLUMNS if c not in header]
-        if missing:
-            raise ParameterError(f"batch file {str(p)!r} lacks column(s) {', '.join(missing)} "
-                                 f"(header must contain {','.join(DESIGN_COLUMNS)})")
-        idx = [header.index(c) for c in DESIGN_COLUMNS]
-        designs = []
-        for row_no, row in enumerate(reader, start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            try:
-                vals = [row[i] for i in idx]
-            except IndexError:
-                raise ParameterError(f"batch file {str(p)!r} row {row_no}: missing cell(s)") from None
-            designs.append(check_design_mm(*vals, where=f"batch file {str(p)!r} row {row_no}: "))
-    if not designs:
-        raise ParameterError(f"batch file {str(p)!r} has no design rows")
-    return designs
+    cols, rows = read_columns(path, DESIGN_COLUMNS, "batch file")
+    if rows.size == 0:
+        raise ParameterError(f"batch file {str(Path(path))!r} has no design rows")
+    return [check_design_mm(*(cols[c][i] for c in DESIGN_COLUMNS), where=f"batch file {str(Path(path))!r} row {r}: ")
+            for i, r in enumerate(rows)]
 
 
 def struts_from_designs(designs: Iterable[Sequence[float]], base: StrutParams = StrutParams()) -> list[StrutParams]:

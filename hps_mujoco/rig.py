@@ -42,6 +42,7 @@ import mujoco
 import numpy as np
 
 from .model import check_timestep, mjcf_path
+from .cliargs import finite
 from .params import ParameterError, StrutParams
 from .passive import StrutHandler, compile_spec, passive_forces
 from .strut import StrutCoefficients, strut_force, strut_force_parts
@@ -257,17 +258,7 @@ def run_rig_for_figure(strut: StrutParams, load: float, amplitude: float = PAPER
 # CLI: hps rig
 
 def _number(name: str, positive: bool = False):
-    def conv(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        if positive and v <= 0:
-            raise argparse.ArgumentTypeError(f"{name} = {text} is outside the allowed range (0, inf)")
-        return v
-    return conv
+    return finite(name, 0.0 if positive else None)
 
 
 def add_rig_parser(subparsers) -> argparse.ArgumentParser:

@@ -36,7 +36,6 @@ the distances over which a sampled road has data.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,6 +43,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from .csvio import header_of, read_columns
 from .params import ParameterError
 
 N0 = 0.1  # reference spatial frequency, cycles/m (ISO 8608)
@@ -286,31 +286,8 @@ class SampledRoad:
     @classmethod
     def from_csv(cls, path: str | Path) -> "SampledRoad":
         """Read a CSV with header ``time_s,elevation_m`` (extra columns ignored)."""
-        p = Path(path)
-        if not p.is_file():
-            raise ParameterError(f"road file {str(p)!r} does not exist")
-        with p.open(newline="") as fh:
-            reader = csv.reader(fh)
-            try:
-                header = [h.strip() for h in next(reader)]
-            except StopIteration:
-                raise ParameterError(f"road file {str(p)!r} is empty") from None
-            missing = [c for c in ("time_s", "elevation_m") if c not in header]
-            if missing:
-                raise ParameterError(f"road file {str(p)!r} lacks column(s) {', '.join(missing)} "
-                                     f"(header must be time_s,elevation_m)")
-            it, iz = header.index("time_s"), header.index("elevation_m")
-            t, z = [], []
-            for row_no, row in enumerate(reader, start=2):
-                if not row or all(not c.strip() for c in row):
-                    continue
-                try:
-                    t.append(float(row[it]))
-                    z.append(float(row[iz]))
-                except (ValueError, IndexError):
-                    raise ParameterError(f"road file {str(p)!r} row {row_no}: non-numeric or missing cell "
-                                         f"in time_s/elevation_m: {row!r}") from None
-        return cls(np.array(t), np.array(z), source=f"road file {str(p)!r}")
+        cols, _ = read_columns(path, ("time_s", "elevation_m"), "road file")
+        return cls(cols["time_s"], cols["elevation_m"], source=f"road file {str(Path(path))!r}")
 
     def elevation(self, t: np.ndarray) -> np.ndarray:
         return np.interp(np.asarray(t, dtype=float), self.time, self.values)
@@ -364,8 +341,11 @@ class SampledProfile(SampledRoad):
     @classmethod
     def from_csv(cls, path: str | Path, speed: float = PAPER_SPEED) -> "SampledProfile":  # type: ignore[override]
         """Read a CSV with header ``distance_m,elevation_m`` (extra columns ignored), driven at ``speed`` m/s."""
-        s, z, src = _read_two_columns(path, "distance_m")
-        return cls.from_samples(s, z, speed=speed, source=src)
+        cols, _ = read_columns(path, ("distance_m", "elevation_m"), "road file")
+        src = f"road file {str(Path(path))!r}"
+        if not np.all(np.isfinite(cols["elevation_m"])):
+            raise ParameterError(f"{src}: elevation_m contains NaN or inf")
+        return cls.from_samples(cols["distance_m"], cols["elevation_m"], speed=speed, source=src)
 
     def profile(self, distance: np.ndarray, speed: float | None = None) -> np.ndarray:  # type: ignore[override]
         """Elevation m at distances s m (linear interpolation); ``speed`` is ignored (the profile is spatial)."""
@@ -377,51 +357,6 @@ class SampledProfile(SampledRoad):
     def describe(self) -> str:
         return (f"{self.source}, {self.distance.size} samples over {self.distance[0]:g}-{self.distance[-1]:g} m "
                 f"at {self.speed:g} m/s")
-
-
-def _read_two_columns(path: str | Path, xname: str) -> tuple[np.ndarray, np.ndarray, str]:
-    """(x, elevation, source) from a CSV whose header has ``xname`` and ``elevation_m``."""
-    p = Path(path)
-    src = f"road file {str(p)!r}"
-    if not p.is_file():
-        raise ParameterError(f"road file {str(p)!r} does not exist")
-    with p.open(newline="") as fh:
-        reader = csv.reader(fh)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise ParameterError(f"road file {str(p)!r} is empty") from None
-        missing = [c for c in (xname, "elevation_m") if c not in header]
-        if missing:
-            raise ParameterError(f"road file {str(p)!r} lacks column(s) {', '.join(missing)} "
-                                 f"(header must be {xname},elevation_m)")
-        ix, iz = header.index(xname), header.index("elevation_m")
-        xs, zs = [], []
-        for row_no, row in enumerate(reader, start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            try:
-                xs.append(float(row[ix]))
-                zs.append(float(row[iz]))
-            except (ValueError, IndexError):
-                raise ParameterError(f"road file {str(p)!r} row {row_no}: non-numeric or missing cell "
-                                     f"in {xname}/elevation_m: {row!r}") from None
-    z = np.array(zs)
-    if not np.all(np.isfinite(z)):
-        raise ParameterError(f"{src}: elevation_m contains NaN or inf")
-    return np.array(xs), z, src
-
-
-def _csv_header(path: str | Path) -> list[str]:
-    """Header cells of a CSV file ([] if it is missing or empty)."""
-    p = Path(path)
-    if not p.is_file():
-        return []
-    with p.open(newline="") as fh:
-        try:
-            return [h.strip() for h in next(csv.reader(fh))]
-        except StopIteration:
-            return []
 
 
 def spatial_profile(road: Road, speed: float | None = None) -> tuple[Callable[[np.ndarray], np.ndarray], float]:
@@ -507,7 +442,7 @@ def parse_road(spec: str, *, speed: float | None, duration: float, dt: float, se
     if kind == "file":
         if not arg:
             raise ParameterError("road 'file:' needs a path, e.g. file:profile.csv")
-        header = _csv_header(arg)
+        header = header_of(arg)
         if "distance_m" in header and "time_s" not in header:
             return SampledProfile.from_csv(arg, speed=PAPER_SPEED if speed is None else speed)
         if header and "time_s" not in header:

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from optimise.algorithms import make_algorithm
 from optimise.testfunctions import GRIEWANK_PAPER_DOMAIN, ZAKHAROV_DOMAIN, ft1, ft2
 
 __all__ = ["run_table2", "format_table2", "make_algorithm", "PAPER_TABLE2", "PAPER_TABLE2_RAW"]
@@ -47,23 +48,6 @@ PAPER_TABLE2: dict[str, dict[str, dict[str, float]]] = {
 }
 
 ALGORITHM_LABELS = {"imopso": "IMOPSO", "mopso": "MOPSO", "nsga2": "NSGA-II"}
-
-
-def make_algorithm(name: str, pop_size: int) -> Any:
-    """pymoo algorithm object for "imopso", "mopso" (classic, Coello 2004) or "nsga2"."""
-    if name == "imopso":
-        from optimise.imopso import IMOPSO
-
-        return IMOPSO(pop_size=pop_size)
-    if name == "mopso":
-        from optimise.imopso import MOPSO
-
-        return MOPSO(pop_size=pop_size)
-    if name == "nsga2":
-        from pymoo.algorithms.moo.nsga2 import NSGA2
-
-        return NSGA2(pop_size=pop_size)
-    raise ValueError(f"unknown algorithm {name!r} (use imopso, mopso, nsga2)")
 
 
 def run_table2(

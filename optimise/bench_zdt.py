@@ -27,6 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from optimise.algorithms import ALGORITHMS as OUR_ALGORITHMS
+from optimise.algorithms import make_algorithm
+
 REF_POINT = (1.1, 1.1)
 PROBLEMS: tuple[str, ...] = ("zdt1", "zdt2", "zdt3", "zdt4", "zdt6", "dtlz2")
 ALGORITHMS: tuple[str, ...] = ("imopso", "mopso", "nsga2", "mopso_cd", "cmopso", "smpso")
@@ -60,18 +63,8 @@ def available_algorithms() -> list[str]:
 
 
 def _pymoo_algorithm(name: str, pop_size: int) -> Any:
-    if name == "imopso":
-        from optimise.imopso import IMOPSO
-
-        return IMOPSO(pop_size=pop_size)
-    if name == "mopso":
-        from optimise.imopso import MOPSO
-
-        return MOPSO(pop_size=pop_size)
-    if name == "nsga2":
-        from pymoo.algorithms.moo.nsga2 import NSGA2
-
-        return NSGA2(pop_size=pop_size)
+    if name in OUR_ALGORITHMS:
+        return make_algorithm(name, pop_size)
     if name == "mopso_cd":
         from pymoo.algorithms.moo.mopso_cd import MOPSO_CD
 

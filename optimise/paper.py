@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from hps_mujoco.calibration import PAPER_INITIAL, CalibrationResult, calibrate, load_calibration
+from hps_mujoco.calibration import calibrate, load_calibration
 from hps_mujoco.params import PAPER_IMOPSO_DESIGN_MM, PAPER_INITIAL_DESIGN_MM, QuarterVehicleParams, StrutParams, params_as_dict
 from hps_mujoco.roads import BumpRoad, FilteredWhiteNoiseRoad
 from hps_mujoco.rollout import RolloutSettings, simulate_batch

@@ -15,8 +15,7 @@ Every candidate of a run sees the same road realisation: the road is rebuilt fro
 from __future__ import annotations
 
 from concurrent.futures import Executor
-from dataclasses import asdict, dataclass, field, replace
-from typing import Sequence
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from pymoo.core.problem import Problem

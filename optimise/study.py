@@ -18,8 +18,6 @@ feasible front after every generation at search fidelity: generation, design, rm
 
 from __future__ import annotations
 
-import math
-import os
 import pickle
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import ExitStack
@@ -32,30 +30,23 @@ import numpy as np
 from hps_mujoco.output import atomic_write, write_columns, write_json
 from hps_mujoco.params import ParameterError
 
+from .algorithms import ALGORITHMS
+from .algorithms import make_algorithm as _make_algorithm
 from .problem import EVAL_KEYS, StudySettings, SuspensionProblem, evaluate_parallel, objectives_and_constraints
 from .selection import knee_point, weighted_choice
 
-ALGORITHMS = ("imopso", "mopso", "nsga2")
 CHECKPOINT = "checkpoint.pkl"
 CHECKPOINT_VERSION = 1
 HV_REFERENCE = 1.5   # hypervolume reference point: 1.5 x the initial design's objectives
 
 
 def make_algorithm(name: str, pop_size: int):
-    """A fresh pymoo algorithm by name: ``imopso``, ``mopso`` (IMOPSO with the three
-    improvements off) or ``nsga2`` (pymoo's NSGA-II)."""
+    """:func:`optimise.algorithms.make_algorithm` with the CLI's errors (ParameterError)."""
     if pop_size < 2:
         raise ParameterError(f"pop = {pop_size} must be >= 2")
-    if name == "imopso":
-        from .imopso import IMOPSO
-        return IMOPSO(pop_size=pop_size)
-    if name == "mopso":
-        from .imopso import MOPSO
-        return MOPSO(pop_size=pop_size)
-    if name == "nsga2":
-        from pymoo.algorithms.moo.nsga2 import NSGA2
-        return NSGA2(pop_size=pop_size)
-    raise ParameterError(f"algorithm {name!r} is not one of {', '.join(ALGORITHMS)}")
+    if name not in ALGORITHMS:
+        raise ParameterError(f"algorithm {name!r} is not one of {', '.join(ALGORITHMS)}")
+    return _make_algorithm(name, pop_size)
 
 
 def normalised_hypervolume(F: np.ndarray, F_ref: np.ndarray) -> float:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import pickle
 
 import numpy as np
 import pytest
@@ -12,7 +11,7 @@ import pytest
 from hps_mujoco.params import ParameterError
 from optimise.problem import PENALTY, StudySettings, SuspensionProblem, objectives_and_constraints
 from optimise.selection import knee_point, weighted_choice
-from optimise.study import StudyConfig, load_checkpoint, run_study
+from optimise.study import StudyConfig, run_study
 
 FAST = StudySettings(duration=2.0, settle=0.5, dt=2e-3, integrator="euler")
 FINAL = StudySettings(duration=2.0, settle=0.5, dt=1e-3, integrator="rk4")

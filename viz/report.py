@@ -192,7 +192,7 @@ def _markdown(rep: dict, data: dict) -> str:
 
 
 def _discussion(rep: dict) -> list[str]:
-    t5, t6 = rep["table5"], rep["table6"]
+    t5 = rep["table5"]
     out = [
         "- **Unstated inputs.** The paper states neither r nor its roughness value and noise convention; the "
         "initial rows are matched by calibration (above), so their agreement is a fit, not a prediction. The "

@@ -71,7 +71,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from hps_mujoco.output import publish
+from hps_mujoco.output import check_writable, publish
 from hps_mujoco.params import ParameterError
 
 APPLICATION_ID = "hps-mujoco"
@@ -158,15 +158,7 @@ def _send_scalars(rec: rr.RecordingStream, path: str, index: rr.TimeColumn, valu
 def check_rrd_path(path: str | Path, what: str = "--rerun") -> Path:
     """Validate a recording path before any work: it ends in ``.rrd``, its folder exists and it
     is not a folder. Raises ParameterError."""
-    p = Path(path)
-    if p.suffix.lower() != ".rrd":
-        raise ParameterError(f"{what} path {str(p)!r} must end in .rrd")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise ParameterError(f"{what} folder {str(parent)!r} does not exist")
-    if p.is_dir():
-        raise ParameterError(f"{what} path {str(p)!r} is a folder")
-    return p
+    return check_writable(path, (".rrd",), what)
 
 
 # ---------------------------------------------------------------------------------------------
