@@ -129,23 +129,28 @@ def pareto_fronts(fronts: Mapping[str, np.ndarray], selected: Mapping[str, tuple
                   paper_points: Mapping[str, tuple[float, float]] | None = None,
                   initial: tuple[float, float] | None = None) -> Path:
     """Figure 9: Pareto fronts (RMS SMA m/s^2 vs RMS DTL kN) of each algorithm, the selected designs,
-    the initial design and the paper's reported (Table 5) points."""
-    fig, ax = plt.subplots(figsize=(7.5, 5.5))
-    for name, F in fronts.items():
-        F = np.asarray(F)
-        if len(F):
-            ax.plot(F[:, 0], F[:, 1], "o", ms=4, alpha=0.7, color=COLOURS.get(name), label=f"{LABELS.get(name, name)} front")
-    for name, (f1, f2) in selected.items():
-        ax.plot([f1], [f2], "*", ms=16, mec="k", color=COLOURS.get(name), label=f"{LABELS.get(name, name)} selected (0.7/0.3)")
-    if initial is not None:
-        ax.plot([initial[0]], [initial[1]], "X", ms=12, color="k", label="initial design")
-    for name, (f1, f2) in (paper_points or {}).items():
-        ax.plot([f1], [f2], "D", ms=9, mfc="none", mew=2, color=COLOURS.get(name.replace("paper_", ""), "k"),
-                label=f"paper, {name.replace('paper_', '')} (Table 5)")
-    ax.set(xlabel="RMS sprung mass acceleration [m/s^2]", ylabel="RMS dynamic tire load [kN]",
-           title="Figure 9: Pareto fronts on the class-C road (final fidelity)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    the initial design and the paper's reported (Table 5) points; (a) everything, (b) the fronts."""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
+    for k, ax in enumerate(axes):
+        for name, F in fronts.items():
+            F = np.asarray(F)
+            if len(F):
+                ax.plot(F[:, 0], F[:, 1], "o" if k else ".", ms=5 if k else 4, alpha=0.7, color=COLOURS.get(name),
+                        label=f"{LABELS.get(name, name)} front ({len(F)})")
+        for name, (f1, f2) in selected.items():
+            ax.plot([f1], [f2], "*", ms=16, mec="k", color=COLOURS.get(name),
+                    label=f"{LABELS.get(name, name)} selected (0.7/0.3)")
+        if k == 0:
+            if initial is not None:
+                ax.plot([initial[0]], [initial[1]], "X", ms=12, color="k", label="initial design")
+            for name, (f1, f2) in (paper_points or {}).items():
+                ax.plot([f1], [f2], "D", ms=9, mfc="none", mew=2, color=COLOURS.get(name.replace("paper_", ""), "k"),
+                        label=f"paper, {name.replace('paper_', '')} (Table 5)")
+        ax.set(xlabel="RMS sprung mass acceleration [m/s^2]", ylabel="RMS dynamic tire load [kN]",
+               title="(a) fronts, initial design and the paper's results" if k == 0 else "(b) the fronts, enlarged")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("Figure 9: Pareto fronts on the class-C road (found at search fidelity, shown at final fidelity)")
     return _save(fig, path)
 
 
@@ -184,6 +189,10 @@ def spectra(freq: np.ndarray, psd: Mapping[str, Mapping[str, np.ndarray]], path:
     b.set(xlabel="frequency [Hz]", ylabel="PSD of DTL [kN^2/Hz]", title="dynamic tire load")
     for ax in (a, b):
         ax.set_xlim(0, 25)
+        lines = [ln.get_ydata()[(ln.get_xdata() > 0.3) & (ln.get_xdata() <= 25)] for ln in ax.get_lines()]
+        top = max(float(np.max(y)) for y in lines if len(y))
+        bottom = min(float(np.min(y[y > 0])) for y in lines if np.any(y > 0))
+        ax.set_ylim(max(bottom / 2, top * 1e-5), top * 3)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     fig.suptitle(title)
