@@ -187,7 +187,9 @@ def road_and_settings_from_args(a: argparse.Namespace):
                       generator=a.road_generator, noise_intensity=a.noise_intensity, gq=a.gq,
                       bump_start=settle)
     if isinstance(road, SampledRoad) and a.duration is None:
-        duration = float(road.time[-1])
+        # the whole profile, in whole time steps (the last step must not run past its end)
+        import math
+        duration = math.floor(float(road.time[-1]) / a.dt + 1e-9) * a.dt
     settings = RolloutSettings(duration=duration, settle=settle, dt=a.dt, integrator=a.integrator)
     return road, settings
 
