@@ -114,7 +114,17 @@ def evaluate_designs(designs_mm: np.ndarray, settings: StudySettings) -> dict[st
 
     designs_mm = np.atleast_2d(np.asarray(designs_mm, dtype=float))
     struts = struts_from_designs(designs_mm, base=settings.base_strut())
-    res = simulate_batch(struts, settings.road_model(), settings.vehicle(), settings.rollout_settings())
+    try:
+        res = simulate_batch(struts, settings.road_model(), settings.vehicle(), settings.rollout_settings())
+    except RuntimeError:
+        # MuJoCo reset the whole batch after a non-finite state (the force bounds should prevent
+        # it): every candidate of this shard is reported unstable rather than crashing the run
+        k = len(designs_mm)
+        nan = np.full(k, np.nan)
+        out = {key: nan.copy() for key in EVAL_KEYS}
+        out.update(stable=np.zeros(k, dtype=bool), end_stop_hits=np.zeros(k, dtype=int),
+                   gas_limit_hits=np.zeros(k, dtype=int), max_compression=nan.copy(), max_extension=nan.copy())
+        return out
     out = {k: res.metrics[k] for k in EVAL_KEYS}
     out.update(stable=res.stable, end_stop_hits=res.end_stop_hits, gas_limit_hits=res.gas_limit_hits,
                max_compression=res.max_compression, max_extension=res.max_extension)
