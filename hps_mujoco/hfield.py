@@ -73,7 +73,7 @@ import mujoco
 import numpy as np
 
 from .model import (COPY_SPACING_M, PLATE_DISABLE, PlateBatchLayout, _D, check_integrator, check_timestep,
-                    copy_prefix, mjcf_path, sensor_indices)
+                    copy_ids, copy_prefix, layout_fields, mjcf_path)
 from .params import ParameterError, QuarterVehicleParams
 from .roads import Road, distance_span, spatial_profile
 
@@ -252,23 +252,13 @@ def build_hfield_batch(vehicles: Sequence[QuarterVehicleParams], road: HfieldRoa
     from .passive import compile_spec   # (passive imports hps_mujoco.model)
     model = compile_spec(scene)
 
-    def ids(kind: mujoco.mjtObj, name: str) -> np.ndarray:
-        return np.array([mujoco.mj_name2id(model, kind, copy_prefix(i) + name) for i in range(n)])
-
     J = mujoco.mjtObj.mjOBJ_JOINT
-    jp, js, ju, jx = (ids(J, nm) for nm in ("patch_z", "sprung_z", "unsprung_z", "drive_x"))
-    strut = ids(mujoco.mjtObj.mjOBJ_TENDON, "strut")
-    tire = ids(mujoco.mjtObj.mjOBJ_TENDON, "tire")
+    jx = copy_ids(model, J, "drive_x", n)
     layout = HfieldBatchLayout(
-        n=n, road_qpos=model.jnt_qposadr[jp].copy(), road_dof=model.jnt_dofadr[jp].copy(),
-        sprung_qpos=model.jnt_qposadr[js].copy(), unsprung_qpos=model.jnt_qposadr[ju].copy(),
-        sprung_dof=model.jnt_dofadr[js].copy(), unsprung_dof=model.jnt_dofadr[ju].copy(),
-        strut_tendon=strut, tire_tendon=tire,
-        tire_stiffness=model.tendon_stiffness[tire].copy(),
-        tire_spring_length=model.tendon_lengthspring[tire, 0].copy(),
-        **sensor_indices(model, n),
+        **layout_fields(model, n, copy_ids(model, J, "patch_z", n)),
         drive_qpos=model.jnt_qposadr[jx].copy(), drive_dof=model.jnt_dofadr[jx].copy(),
-        road_geom=ids(mujoco.mjtObj.mjOBJ_GEOM, "road"), contact_site=ids(mujoco.mjtObj.mjOBJ_SITE, "tire_contact"),
+        road_geom=copy_ids(model, mujoco.mjtObj.mjOBJ_GEOM, "road", n),
+        contact_site=copy_ids(model, mujoco.mjtObj.mjOBJ_SITE, "tire_contact", n),
         lane_y=lane_y, road=road)
     return model, layout
 

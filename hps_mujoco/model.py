@@ -144,22 +144,30 @@ def build_plate_batch(vehicles: Sequence[QuarterVehicleParams], dt: float = 1e-3
     from .passive import compile_spec   # (passive imports this module)
     model = compile_spec(scene)
 
-    def ids(kind: mujoco.mjtObj, name: str) -> np.ndarray:
-        return np.array([mujoco.mj_name2id(model, kind, copy_prefix(i) + name) for i in range(n)])
+    road = np.full(n, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, SHARED_PREFIX + "road_z"))
+    return model, PlateBatchLayout(**layout_fields(model, n, road))
 
-    js, ju = (ids(mujoco.mjtObj.mjOBJ_JOINT, nm) for nm in ("sprung_z", "unsprung_z"))
-    jr = np.full(n, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, SHARED_PREFIX + "road_z"))
-    strut = ids(mujoco.mjtObj.mjOBJ_TENDON, "strut")
-    tire = ids(mujoco.mjtObj.mjOBJ_TENDON, "tire")
-    layout = PlateBatchLayout(
-        n=n, road_qpos=model.jnt_qposadr[jr].copy(), road_dof=model.jnt_dofadr[jr].copy(),
+
+def copy_ids(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str, n: int) -> np.ndarray:
+    """Ids (n,) of each copy's element ``c<i>/name`` of type ``kind``."""
+    return np.array([mujoco.mj_name2id(model, kind, copy_prefix(i) + name) for i in range(n)])
+
+
+def layout_fields(model: mujoco.MjModel, n: int, road_joints: np.ndarray) -> dict:
+    """The :class:`PlateBatchLayout` fields of a compiled batch whose copies carry the vehicle of
+    quarter_vehicle.xml and a ``tire`` tendon; ``road_joints`` (n,) are the prescribed joints
+    under the tires (one shared plate, or one patch per copy)."""
+    J = mujoco.mjtObj.mjOBJ_JOINT
+    js, ju = copy_ids(model, J, "sprung_z", n), copy_ids(model, J, "unsprung_z", n)
+    tire = copy_ids(model, mujoco.mjtObj.mjOBJ_TENDON, "tire", n)
+    return dict(
+        n=n, road_qpos=model.jnt_qposadr[road_joints].copy(), road_dof=model.jnt_dofadr[road_joints].copy(),
         sprung_qpos=model.jnt_qposadr[js].copy(), unsprung_qpos=model.jnt_qposadr[ju].copy(),
         sprung_dof=model.jnt_dofadr[js].copy(), unsprung_dof=model.jnt_dofadr[ju].copy(),
-        strut_tendon=strut, tire_tendon=tire,
+        strut_tendon=copy_ids(model, mujoco.mjtObj.mjOBJ_TENDON, "strut", n), tire_tendon=tire,
         tire_stiffness=model.tendon_stiffness[tire].copy(),
         tire_spring_length=model.tendon_lengthspring[tire, 0].copy(),
         **sensor_indices(model, n))
-    return model, layout
 
 
 def sensor_indices(model: mujoco.MjModel, n: int) -> dict[str, np.ndarray]:
