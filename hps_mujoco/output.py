@@ -12,7 +12,8 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Callable
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -45,13 +46,16 @@ def publish(tmp: str | Path, path: str | Path) -> None:
     os.replace(tmp, path)
 
 
-def atomic_write(path: str | Path, write: Callable[[io.IOBase], None], binary: bool = False) -> Path:
-    """Call ``write(fh)`` on a temporary file beside ``path`` and rename it over ``path`` on success."""
+@contextmanager
+def staged(path: str | Path) -> Iterator[str]:
+    """Yield a temporary file name beside ``path``; when the block succeeds the file replaces
+    ``path`` (with ordinary permissions), when it raises the temporary file is removed and
+    ``path`` is left as it was."""
     p = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=str(p.parent if str(p.parent) else "."))
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
-            write(fh)
+        yield tmp
         publish(tmp, p)
     except BaseException:
         try:
@@ -59,7 +63,14 @@ def atomic_write(path: str | Path, write: Callable[[io.IOBase], None], binary: b
         except FileNotFoundError:
             pass
         raise
-    return p
+
+
+def atomic_write(path: str | Path, write: Callable[[io.IOBase], None], binary: bool = False) -> Path:
+    """Call ``write(fh)`` on a temporary file beside ``path`` and rename it over ``path`` on success."""
+    with staged(path) as tmp:
+        with open(tmp, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
+            write(fh)
+    return Path(path)
 
 
 def json_safe(obj: Any) -> Any:

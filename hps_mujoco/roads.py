@@ -256,6 +256,21 @@ class SineRoad:
         return f"sine, amplitude {self.amplitude:g} m, {self.frequency:g} Hz"
 
 
+def _checked_axis(axis: np.ndarray, values: np.ndarray, name: str, source: str) -> np.ndarray:
+    """A sampled profile's abscissa (time_s or distance_m) as floats: 1-D, the same length as
+    ``values``, at least two samples, finite and strictly increasing; else ParameterError."""
+    x = np.asarray(axis, dtype=float)
+    if x.ndim != 1 or x.shape != np.shape(values) or x.size < 2:
+        raise ParameterError(f"{source}: need at least two ({name}, elevation_m) rows")
+    if not np.all(np.isfinite(x)):
+        raise ParameterError(f"{source}: {name} contains NaN or inf")
+    bad = np.nonzero(np.diff(x) <= 0)[0]
+    if bad.size:
+        raise ParameterError(f"{source}: {name} must be strictly increasing (row {bad[0] + 3} "
+                             f"has {x[bad[0] + 1]!r} after {x[bad[0]]!r})")
+    return x
+
+
 @dataclass(frozen=True)
 class SampledRoad:
     """A measured profile: strictly increasing times s and elevations m, linearly interpolated.
@@ -268,18 +283,10 @@ class SampledRoad:
     source: str = "samples"
 
     def __post_init__(self) -> None:
-        t = np.asarray(self.time, dtype=float)
+        t = _checked_axis(self.time, self.values, "time_s", self.source)
         z = np.asarray(self.values, dtype=float)
-        if t.ndim != 1 or t.shape != z.shape or t.size < 2:
-            raise ParameterError(f"{self.source}: need at least two (time_s, elevation_m) rows")
-        if not np.all(np.isfinite(t)):
-            raise ParameterError(f"{self.source}: time_s contains NaN or inf")
         if not np.all(np.isfinite(z)):
             raise ParameterError(f"{self.source}: elevation_m contains NaN or inf")
-        bad = np.nonzero(np.diff(t) <= 0)[0]
-        if bad.size:
-            raise ParameterError(f"{self.source}: time_s must be strictly increasing (row {bad[0] + 3} "
-                                 f"has {t[bad[0] + 1]!r} after {t[bad[0]]!r})")
         object.__setattr__(self, "time", t)
         object.__setattr__(self, "values", z)
 
@@ -315,16 +322,7 @@ class SampledProfile(SampledRoad):
     speed: float = PAPER_SPEED
 
     def __post_init__(self) -> None:
-        s = np.asarray(self.distance, dtype=float)
-        z = np.asarray(self.values, dtype=float)
-        if s.ndim != 1 or s.shape != z.shape or s.size < 2:
-            raise ParameterError(f"{self.source}: need at least two (distance_m, elevation_m) rows")
-        if not np.all(np.isfinite(s)):
-            raise ParameterError(f"{self.source}: distance_m contains NaN or inf")
-        bad = np.nonzero(np.diff(s) <= 0)[0]
-        if bad.size:
-            raise ParameterError(f"{self.source}: distance_m must be strictly increasing (row {bad[0] + 3} "
-                                 f"has {s[bad[0] + 1]!r} after {s[bad[0]]!r})")
+        s = _checked_axis(self.distance, self.values, "distance_m", self.source)
         v = _positive("speed (m/s)", self.speed, 200.0)
         object.__setattr__(self, "distance", s)
         object.__setattr__(self, "speed", v)
@@ -343,8 +341,6 @@ class SampledProfile(SampledRoad):
         """Read a CSV with header ``distance_m,elevation_m`` (extra columns ignored), driven at ``speed`` m/s."""
         cols, _ = read_columns(path, ("distance_m", "elevation_m"), "road file")
         src = f"road file {str(Path(path))!r}"
-        if not np.all(np.isfinite(cols["elevation_m"])):
-            raise ParameterError(f"{src}: elevation_m contains NaN or inf")
         return cls.from_samples(cols["distance_m"], cols["elevation_m"], speed=speed, source=src)
 
     def profile(self, distance: np.ndarray, speed: float | None = None) -> np.ndarray:  # type: ignore[override]

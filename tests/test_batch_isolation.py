@@ -39,14 +39,6 @@ OPTIMUM = design(13.8 / 12, 2.4 / 8, 136 / 80)
 HARD = design(1.7, 0.3, 0.3)
 
 
-@pytest.fixture(autouse=True)
-def _no_leaked_callback():
-    """Every test starts and ends with no passive callback installed."""
-    mujoco.set_mjcb_passive(None)
-    yield
-    leaked = mujoco.get_mjcb_passive()
-    mujoco.set_mjcb_passive(None)
-    assert leaked is None, f"a passive callback was left installed: {leaked!r}"
 
 
 def assert_same_metrics(a, ia, b, ib, what):

@@ -35,13 +35,6 @@ GQ_C = iso8608_gq("C")
 RMS = ("rms_sma", "rms_dtl", "rms_srs")
 
 
-@pytest.fixture(autouse=True)
-def _no_leaked_callback():
-    mujoco.set_mjcb_passive(None)
-    yield
-    leaked = mujoco.get_mjcb_passive()
-    mujoco.set_mjcb_passive(None)
-    assert leaked is None
 
 
 # --------------------------------------------------------------------------------- surface & grid

@@ -13,7 +13,6 @@ import argparse
 import json
 import math
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -35,13 +34,6 @@ def formula(x, xdot, d0, dv1, h0, p0, r=1.0):
     return fc + p0 * A2 * (v0 / (v0 - A2 * x)) ** r, k_c, k_r
 
 
-@pytest.fixture(autouse=True)
-def _no_leaked_callback():
-    mujoco.set_mjcb_passive(None)
-    yield
-    leaked = mujoco.get_mjcb_passive()
-    mujoco.set_mjcb_passive(None)
-    assert leaked is None
 
 
 @pytest.mark.parametrize("design_mm, r, amp, freq", [

@@ -60,9 +60,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import re
-import tempfile
 import uuid
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -71,7 +69,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from hps_mujoco.output import check_writable, publish
+from hps_mujoco.output import check_writable, staged
 from hps_mujoco.params import ParameterError
 
 APPLICATION_ID = "hps-mujoco"
@@ -485,29 +483,18 @@ def save_recording(path: str | Path, build: Callable[[rr.RecordingStream], Any],
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
     if not rec.is_enabled():
         raise ParameterError("rerun logging is disabled in this environment (RERUN=off); no recording written")
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=str(p.parent if str(p.parent) else "."))
-    os.close(fd)
-    try:
-        rec.save(tmp)
-        if recording_name:
-            rec.send_recording_name(recording_name)
-        out = build(rec)
-        bp = blueprint if blueprint is not None else (out if isinstance(out, rrb.Blueprint) else None)
-        if bp is not None:
-            rec.send_blueprint(bp, make_active=True, make_default=True)
-        rec.flush()
-        rec.disconnect()  # closes the file and writes its footer
-        publish(tmp, p)
-    except BaseException:
+    with staged(p) as tmp:
         try:
-            rec.disconnect()
-        except Exception:
-            pass
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+            rec.save(tmp)
+            if recording_name:
+                rec.send_recording_name(recording_name)
+            out = build(rec)
+            bp = blueprint if blueprint is not None else (out if isinstance(out, rrb.Blueprint) else None)
+            if bp is not None:
+                rec.send_blueprint(bp, make_active=True, make_default=True)
+            rec.flush()
+        finally:
+            rec.disconnect()  # closes the file and writes its footer (also on failure)
     return p
 
 
