@@ -12,6 +12,12 @@ Static loads come from the statics of the contract (:func:`hps_mujoco.vehicles.c
 each tire tendon's spring length is set so that it carries its load at qpos = 0, each strut's gas
 precharge follows from its load (eq. 10). One cache serves every call with the same vehicles, time
 settings, road mode and heightfield.
+
+Headless batches (the default, what the engines step): each copy is the vehicle without its geoms,
+sites and sensors, which only draw it; every body keeps the mass, centre of mass and inertia the
+compiler gave it from its geoms, as an explicit inertial (:func:`headless_spec`). Drawing it
+(:mod:`viz.rerun_log`) asks for ``headless=False``. The recorder sensor of the NumPy engine
+(``recorder=True``) is the only sensor of a batch.
 """
 
 from __future__ import annotations
@@ -69,15 +75,16 @@ class VehicleUnit:
         return float(np.ptp(self.tire_xy[:, 0]))
 
 
-_UNITS: "OrderedDict[Any, tuple[VehicleUnit, mujoco.MjSpec]]" = OrderedDict()
+_UNITS: "OrderedDict[Any, tuple[VehicleUnit, mujoco.MjSpec, mujoco.MjSpec]]" = OrderedDict()
 
 
-def _unit_spec(vehicle: Any) -> tuple[VehicleUnit, mujoco.MjSpec]:
-    """The resolved unit and a spec of it with the static tire spring lengths set (cached)."""
+def _unit_spec(vehicle: Any, headless: bool = False) -> tuple[VehicleUnit, mujoco.MjSpec]:
+    """The resolved unit and a spec of it with the static tire spring lengths set (cached);
+    ``headless`` gives the spec without geoms, sites and sensors (:func:`headless_spec`)."""
     hit = _UNITS.get(vehicle)
     if hit is not None:
         _UNITS.move_to_end(vehicle)
-        return hit
+        return hit[0], hit[2 if headless else 1]
     name = vehicle_name(vehicle)
     spec = vehicle_spec(vehicle)
     contract = read_contract(spec, name)
@@ -107,10 +114,37 @@ def _unit_spec(vehicle: Any) -> tuple[VehicleUnit, mujoco.MjSpec]:
         seat_xy=xy(contract.seat) if contract.seat else np.zeros(2),
         tire_track=np.array([0 if t.track == "left" else 1 for t in contract.tires]),
         nq=model.nq, nv=model.nv, gravity=gravity, com=com, unilateral=bool(getattr(vehicle, "tire_unilateral", False)))
-    _UNITS[vehicle] = (unit, spec)
+    _UNITS[vehicle] = (unit, spec, headless_spec(spec))
     while len(_UNITS) > 16:
         _UNITS.popitem(last=False)
-    return unit, spec
+    return unit, _UNITS[vehicle][2 if headless else 1]
+
+
+def headless_spec(spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    """A copy of a vehicle spec without geoms, sites and sensors, with the same dynamics.
+
+    Geoms and sites only draw a vehicle and its sensors are never read (the engines record through
+    their callbacks), yet MuJoCo computes their frames every step: 64 quarter vehicles step 27 %
+    faster without them (``hps bench``, DESIGN.md §9). Each body gets the mass, centre of mass and
+    principal inertia the compiler derived from its geoms as an explicit inertial, so the compiled
+    masses and inertias are bit-identical (checked here; a vehicle whose stripped form differs, or
+    does not compile because something refers to a site, is kept whole).
+    """
+    full = compile_spec(spec.copy())
+    out = spec.copy()
+    for i in range(1, full.nbody):
+        b = out.body(mujoco.mj_id2name(full, mujoco.mjtObj.mjOBJ_BODY, i))
+        b.explicitinertial = True
+        b.mass, b.ipos, b.iquat, b.inertia = full.body_mass[i], full.body_ipos[i], full.body_iquat[i], full.body_inertia[i]
+    for el in list(out.geoms) + list(out.sites) + list(out.sensors):
+        out.delete(el)
+    try:
+        lean = compile_spec(out.copy())
+    except Exception:         # a tendon, actuator or equality refers to a site or geom: keep it whole
+        return spec.copy()
+    same = all(np.array_equal(getattr(lean, f), getattr(full, f)) for f in
+               ("body_mass", "body_ipos", "body_iquat", "body_inertia", "body_subtreemass", "dof_M0", "jnt_qposadr"))
+    return out if same else spec.copy()
 
 
 def vehicle_unit(vehicle: Any) -> VehicleUnit:
@@ -119,7 +153,8 @@ def vehicle_unit(vehicle: Any) -> VehicleUnit:
 
 
 def unit_model(vehicle: Any) -> tuple[VehicleUnit, mujoco.MjModel]:
-    """The :class:`VehicleUnit` and the compiled single-vehicle model the batch copies (statics set)."""
+    """The :class:`VehicleUnit` and the compiled single-vehicle model the batch copies (statics set,
+    with its geoms)."""
     unit, spec = _unit_spec(vehicle)
     return unit, compile_spec(spec.copy())
 
@@ -199,20 +234,23 @@ def _wraps(model: mujoco.MjModel, tendons: np.ndarray) -> tuple:
 
 
 def build_batch(vehicles: Sequence[Any], dt: float = 1e-3, integrator: str = "rk4", road_mode: str = "plate",
-                hfield_road: HfieldRoad | None = None) -> tuple[mujoco.MjModel, BatchLayout]:
+                hfield_road: HfieldRoad | None = None, *, headless: bool = True,
+                recorder: bool = False) -> tuple[mujoco.MjModel, BatchLayout]:
     """Compile N = len(vehicles) copies of one vehicle type into one model.
 
     vehicles: parameter dataclasses, one per copy (same contract: same struts and tires by name,
     same gravity); dt s; integrator ``euler`` / ``implicitfast`` / ``rk4``; road_mode ``plate`` or
-    ``hfield`` (then ``hfield_road`` is the gridded road). Returns the model and its layout.
-    Contacts, constraints and other unused stages are disabled; sensors hold only the recorder.
+    ``hfield`` (then ``hfield_road`` is the gridded road); headless: the copies without geoms,
+    sites and sensors (same dynamics; ``False`` to draw them); recorder: add the NumPy engine's
+    recorder sensor (the only sensor of a batch). Returns the model and its layout. Contacts,
+    constraints and other unused stages are disabled.
     """
     if len(vehicles) == 0:
         raise ParameterError("a batch needs at least one candidate (n >= 1)")
     from .road_modes import road_mode as mode_of
     mode = mode_of(road_mode)
     n = len(vehicles)
-    resolved = [_unit_spec(v) for v in vehicles]
+    resolved = [_unit_spec(v, headless) for v in vehicles]
     units = tuple(u for u, _ in resolved)
     u0 = units[0]
     for u in units[1:]:
@@ -232,8 +270,9 @@ def build_batch(vehicles: Sequence[Any], dt: float = 1e-3, integrator: str = "rk
     lane_y = mode.decorate(scene, hfield_road, u0, n)
     for i, (unit, spec) in enumerate(resolved):
         scene.attach(spec.copy(), frame=mode.mount(scene, unit, i, lane_y), prefix=copy_prefix(i))
-    scene.add_sensor(name=RECORDER_SENSOR, type=mujoco.mjtSensor.mjSENS_USER, dim=1,
-                     needstage=mujoco.mjtStage.mjSTAGE_ACC, datatype=mujoco.mjtDataType.mjDATATYPE_REAL)
+    if recorder:
+        scene.add_sensor(name=RECORDER_SENSOR, type=mujoco.mjtSensor.mjSENS_USER, dim=1,
+                         needstage=mujoco.mjtStage.mjSTAGE_ACC, datatype=mujoco.mjtDataType.mjDATATYPE_REAL)
     model = compile_spec(scene)
     return model, _layout(model, n, units, road_mode, hfield_road, lane_y)
 
@@ -286,14 +325,18 @@ _CACHE_SIZE = 8
 
 
 def cached_batch(vehicles: tuple, dt: float, integrator: str, road_mode: str = "plate",
-                 hfield_road: HfieldRoad | None = None) -> tuple[mujoco.MjModel, BatchLayout]:
+                 hfield_road: HfieldRoad | None = None, *, headless: bool = True,
+                 recorder: bool = False) -> tuple[mujoco.MjModel, BatchLayout]:
     """:func:`build_batch` through one LRU cache (the strut designs are not part of the model, so an
     optimiser reuses one compiled model for every generation)."""
-    key = (tuple(vehicles), float(dt), integrator, road_mode,
-           None if hfield_road is None else (hfield_road.digest, hfield_road.ncol))
+    v0 = vehicles[0] if len(vehicles) else None
+    # n copies of one vehicle object (every optimiser batch): a short key, no n hashes per call
+    same = ("x", v0, len(vehicles)) if all(v is v0 for v in vehicles) else tuple(vehicles)
+    key = (same, float(dt), integrator, road_mode,
+           None if hfield_road is None else (hfield_road.digest, hfield_road.ncol), headless, recorder)
     hit = _CACHE.get(key)
     if hit is None:
-        hit = build_batch(list(vehicles), dt, integrator, road_mode, hfield_road)
+        hit = build_batch(list(vehicles), dt, integrator, road_mode, hfield_road, headless=headless, recorder=recorder)
         _CACHE[key] = hit
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)

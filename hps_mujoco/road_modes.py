@@ -49,9 +49,14 @@ class RoadMode:
 
 
 def _tracks_offsets(units: tuple, delays: bool) -> tuple[np.ndarray, np.ndarray]:
-    tracks = np.array([u.tire_track for u in units])
-    offsets = np.array([u.road_offset for u in units]) * (1.0 if delays else 0.0)
-    return tracks, offsets
+    u0 = units[0]
+    if all(u is u0 for u in units):          # n copies of one vehicle: one row, repeated
+        tracks = np.tile(u0.tire_track, (len(units), 1))
+        offsets = np.tile(u0.road_offset, (len(units), 1))
+    else:
+        tracks = np.array([u.tire_track for u in units])
+        offsets = np.array([u.road_offset for u in units])
+    return tracks, offsets * (1.0 if delays else 0.0)
 
 
 # --- plate ---------------------------------------------------------------------------------------

@@ -154,8 +154,8 @@ def simulate_batch(struts: Sequence[Any], road: Any, vehicle: Any = QuarterVehic
     threads = _check_threads(threads, n) if engine == "native" else 1
     if not road_delay and not mode.delays_optional:
         raise ParameterError(f"road_delay=False (in-phase inputs) does not exist in the {road_mode} road mode")
-    groups = [_prepare(list(vehicles[lo:hi]), list(struts[lo:hi]), road, s,
-                       road_mode, speed, hfield_spacing, road_delay) for lo, hi in _split(n, threads)]
+    groups = [_prepare(list(vehicles[lo:hi]), list(struts[lo:hi]), road, s, road_mode, speed, hfield_spacing,
+                       road_delay, recorder=engine == "numpy") for lo, hi in _split(n, threads)]
     info = _info(road, s.n_steps, n, road_mode, groups[0].hroad)
     if engine == "native":
         from .native import run_native
@@ -190,10 +190,10 @@ class Prepared:
 
 
 def _prepare(vehicles: list, struts: list, road: Any, s: RolloutSettings, road_mode: str, speed: float | None,
-             hfield_spacing: float | None, road_delay: bool = True) -> Prepared:
+             hfield_spacing: float | None, road_delay: bool = True, recorder: bool = False) -> Prepared:
     mode = ROAD_MODES[road_mode]
     hroad = mode.grid(road, s, speed, hfield_spacing, vehicle_unit(vehicles[0]))
-    model, lay = cached_batch(tuple(vehicles), s.dt, s.integrator, road_mode, hroad)
+    model, lay = cached_batch(tuple(vehicles), s.dt, s.integrator, road_mode, hroad, recorder=recorder)
     coeffs = StrutCoefficients.from_params(strut_designs(struts, lay), lay.strut_load.reshape(-1))
     inputs = mode.inputs(model, lay, road, s.n_steps, s.dt, speed, hroad, road_delay)
     unilateral = mode.unilateral(lay.units, lay.M)

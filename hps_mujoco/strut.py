@@ -70,31 +70,33 @@ class StrutCoefficients:
         load = np.broadcast_to(np.asarray(static_load, dtype=float), (len(struts),)).copy()
         if not np.all(np.isfinite(load)) or np.any(load <= 0):
             raise ValueError(f"static_load must be positive and finite (N), got {static_load!r}")
-        a1 = np.array([s.piston_area for s in struts])
-        a2 = np.array([s.rod_area for s in struts])
+        # one pass over the designs (one row of fields each); identical designs are read once
+        fields = ("piston_area", "rod_area", "rho", "n_orifices", "cs", "orifice_diameter", "cd", "valve_diameter",
+                  "gas_height", "polytropic_exponent", "gas_limit_fraction", "end_stops", "compression_travel",
+                  "extension_travel", "stop_stiffness")
+        rows: dict[int, tuple] = {}
+        table = np.array([rows.get(id(s)) or rows.setdefault(id(s), tuple(float(getattr(s, f)) for f in fields))
+                          for s in struts]).T
+        (a1, a2, rho, n, cs, d_orifice, cd, d_valve, gas_height, r, frac, stops, travel_comp, travel_ext,
+         stop_stiffness) = table
+        stops = stops != 0.0
         da = a1 - a2
-        rho = np.array([s.rho for s in struts])
-        n = np.array([s.n_orifices for s in struts])
-        cs_as = np.array([s.cs * np.pi * s.orifice_diameter**2 / 4 for s in struts])   # eq. 17
-        cd_ad = np.array([s.cd * np.pi * s.valve_diameter**2 / 4 for s in struts])     # eq. 18
+        cs_as = cs * np.pi * d_orifice**2 / 4                                           # eq. 17
+        cd_ad = cd * np.pi * d_valve**2 / 4                                             # eq. 18
         k_comp = rho * da**3 / (2 * n**2 * (cs_as + cd_ad) ** 2)                       # eq. 9, H = 1
         k_reb = rho * da**3 / (2 * n**2 * cs_as**2)                                     # eq. 9, H = 0
-        v0 = a1 * np.array([s.gas_height for s in struts])
-        r = np.array([s.polytropic_exponent for s in struts])
-        frac = np.array([s.gas_limit_fraction for s in struts])
+        v0 = a1 * gas_height
         x_gas_lim = frac * v0 / a2
         ratio_lim = 1.0 / (1.0 - frac)                                                  # V0 / V at the limit
         f_gas_lim = load * ratio_lim**r
         k_gas_lim = load * r * ratio_lim ** (r + 1) * a2 / v0                           # dFk/dx at the limit
-        stops = np.array([s.end_stops for s in struts])
-        x_comp = np.where(stops, [s.compression_travel for s in struts], np.inf)
-        x_ext = np.where(stops, [s.extension_travel for s in struts], np.inf)
-        k_stop = np.where(stops, [s.stop_stiffness for s in struts], 0.0)
+        x_comp = np.where(stops, travel_comp, np.inf)
+        x_ext = np.where(stops, travel_ext, np.inf)
+        k_stop = np.where(stops, stop_stiffness, 0.0)
         return cls(k_comp=k_comp, k_reb=k_reb, static_load=load, v0=v0, a2=a2, r=r,
                    x_gas_lim=x_gas_lim, f_gas_lim=f_gas_lim, k_gas_lim=k_gas_lim,
                    x_comp=x_comp, x_ext=x_ext, k_stop=k_stop,
-                   travel_comp=np.array([s.compression_travel for s in struts]),
-                   travel_ext=np.array([s.extension_travel for s in struts]), isothermal=bool(np.all(r == 1.0)))
+                   travel_comp=travel_comp.copy(), travel_ext=travel_ext.copy(), isothermal=bool(np.all(r == 1.0)))
 
 
 def valve_open(xdot: np.ndarray) -> np.ndarray:

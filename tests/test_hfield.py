@@ -128,7 +128,7 @@ def test_distance_csv_errors(tmp_path, content, needle):
 
 def build_hfield_batch(vehicles, hr, dt=1e-3, integrator="rk4"):
     """The heightfield batch of the engine's one builder (hps_mujoco.batch)."""
-    return build_batch(vehicles, dt, integrator, "hfield", hr)
+    return build_batch(vehicles, dt, integrator, "hfield", hr, headless=False)   # the test reads sites
 
 
 def _quarter_ids(model, lay):

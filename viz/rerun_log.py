@@ -464,7 +464,7 @@ def scene_for_result(result: Any, vehicle: Any = QuarterVehicleParams(), *, road
                                  f"({hroad.ncol} columns of {hroad.spacing:g} m, the result's {hinfo.get('columns')} "
                                  f"of {hinfo.get('spacing_m')} m): pass the same road, speed and hfield_spacing")
         mode, drive_speed = "hfield", float(hroad.speed)
-    model, lay = cached_batch(tuple(vehicles[:k]), s.dt, s.integrator, mode, hroad)
+    model, lay = cached_batch(tuple(vehicles[:k]), s.dt, s.integrator, mode, hroad, headless=False)
     return VehicleScene(model, lay, driven=driven, speed=drive_speed)
 
 
