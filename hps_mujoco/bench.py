@@ -8,9 +8,12 @@
 * ``hfield_N``: the heightfield road mode (``road_mode="hfield"``: the vehicles drive at 10 m/s over
   a MuJoCo heightfield, :mod:`hps_mujoco.hfield`) with N candidates in one model (N = 1, 16, 64),
   beside the plate mode's ``batched_N``;
-* ``native_N``: the native engine (compiled callbacks, :mod:`hps_mujoco.native`), N = 64, 256, one
-  thread; ``threads_2_64``: the same 64 candidates split over two threads (wall time per
-  candidate-step); ``truck_64``: 64 trucks (4 struts, 6 tires each) with the NumPy engine, per
+* ``native_N``: the native engine (compiled callback, :mod:`hps_mujoco.native`), N = 64, 256, one
+  thread; ``threads_2_64``: two threads of 64 candidates each (128 candidates, wall time per
+  candidate-step), the same work per worker as ``processes_2_capacity``'s two processes of 64, so
+  ``threads_2_speedup`` = native_64 / threads_2_64 compares with that capacity like for like;
+  ``threads_2_split_64``: the same 64 candidates split over two threads (32 each; a 32-copy model
+  costs about 8 % more per copy than a 64-copy one, floor included); ``truck_64``: 64 trucks (4 struts, 6 tires each) with the NumPy engine, per
   truck-candidate-step (``truck_native_64`` with the native engine);
 * ``processes_2_capacity``: what this machine allows in parallel: the throughput of two independent
   processes running the floor at once, over one process alone (DESIGN.md §9).
@@ -171,7 +174,8 @@ def run_bench(steps: int = 2000, repeats: int = 3, dt: float = 1e-3, integrator:
     if native:
         configs.update({f"native_{n}": (lambda n=n: time_batched(n, steps, dt, integrator, engine="native"))
                         for n in NATIVE_BATCH_SIZES})
-        configs["threads_2_64"] = lambda: time_batched(64, steps, dt, integrator, engine="native", threads=2)
+        configs["threads_2_64"] = lambda: time_batched(128, steps, dt, integrator, engine="native", threads=2)
+        configs["threads_2_split_64"] = lambda: time_batched(64, steps, dt, integrator, engine="native", threads=2)
     truck = TruckParams()
     configs["truck_64"] = lambda: time_batched(64, steps, dt, integrator, vehicle=truck)
     if native:
@@ -192,6 +196,7 @@ def run_bench(steps: int = 2000, repeats: int = 3, dt: float = 1e-3, integrator:
                       naive_over_native_64=us["naive"] / us["native_64"],
                       numpy_64_over_native_64=us["batched_64"] / us["native_64"],
                       threads_2_speedup=us["native_64"] / us["threads_2_64"],
+                      threads_2_split_speedup=us["native_64"] / us["threads_2_split_64"],
                       truck_native_64_over_native_64=us["truck_native_64"] / us["native_64"])
     if processes:
         say("two processes running the floor at once")

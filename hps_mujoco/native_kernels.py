@@ -40,7 +40,7 @@ llvm.add_symbol("hps_native_registry", REGISTRY.ctypes.data)
  I_STEN, I_TTEN, I_SW, I_SDOF, I_SCOEF, I_TW, I_TDOF, I_TCOEF,
  I_SC, I_TP, I_RIDX, I_RZ, I_RRATE, I_BDOF, I_BQPOS, I_SEATC,
  I_ACCF, I_ACCI, I_WKS, I_WKSOS, I_WKZ, I_TRACE, I_TROWS, I_TCAP, I_TCOLS, I_STOPS_AT_TRAVEL,
- I_CQPOS, I_NQC, I_PEND, I_ISO, I_SIZE) = range(47)
+ I_CQPOS, I_NQC, I_PEND, I_ISO, I_SACC, I_SEV, I_TACC, I_TEV, I_SIZE) = range(51)
 # float64 plan
 F_DT, F_SIZE = 0, 4
 # strut coefficient columns (table (n K, NSC))
@@ -138,35 +138,33 @@ def strut_force(L, Ld, sc, b, iso):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _scatter(qfrc, dof, coef, i, w, f):
+    """qfrc[dof] += coef f over the ``w`` wrap terms of element ``i`` (zero terms are padding)."""
+    if w == 1:
+        qfrc[dof[i]] += coef[i] * f
+    else:
+        for q in range(i * w, i * w + w):
+            c = coef[q]
+            if c != 0.0:
+                qfrc[dof[q]] += c * f
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _pass(ip, fp, ka, ks, step, forces, tau):
-    """One pass over the copies: the acceleration part of sample ``ka`` (if >= 0), the state part
-    of sample ``ks`` (if >= 0), and (if ``forces``) the strut forces and the road inputs at
-    t = step dt + tau."""
+    """One pass: the acceleration part of sample ``ka`` (if >= 0), the state part of sample ``ks``
+    (if >= 0), and (if ``forces``) the strut forces and the road inputs at t = step dt + tau.
+    Flat loops over copies, struts and tires (the accumulator and event offsets of each strut and
+    tire are in the plan), so the per-element work is straight-line code."""
     n, K, M, D = ip[I_N], ip[I_K], ip[I_M], ip[I_D]
     T = ip[I_T]
     NA = 4 * D + 6 + 5 * K + 4 * M
     NE = 2 + 7 * K + 3 * M
     ten_len, ten_vel = _f64(ip[I_TENLEN]), _f64(ip[I_TENVEL])
     qfrc, qacc, qpos, qvel = _f64(ip[I_QFRC]), _f64(ip[I_QACC]), _f64(ip[I_QPOS]), _f64(ip[I_QVEL])
-    sten, tten = _i64(ip[I_STEN]), _i64(ip[I_TTEN])
-    sc, tp = _f64(ip[I_SC]), _f64(ip[I_TP])
-    ridx, rz, rr = _i64(ip[I_RIDX]), _f64(ip[I_RZ]), _f64(ip[I_RRATE])
-    bdof, bq, seatc = _i64(ip[I_BDOF]), _i64(ip[I_BQPOS]), _f64(ip[I_SEATC])
     acc, ev = _f64(ip[I_ACCF]), _i64(ip[I_ACCI])
-    sw, sdof, scoef = ip[I_SW], _i64(ip[I_SDOF]), _f64(ip[I_SCOEF])
-    tw, tdof, tcoef = ip[I_TW], _i64(ip[I_TDOF]), _f64(ip[I_TCOEF])
-    struts_on = forces and ip[I_STRUTS_ON] != 0
-    iso = ip[I_ISO] != 0
-    stops_at_travel = ip[I_STOPS_AT_TRAVEL] != 0
     do_acc, do_state = ka >= 0, ks >= 0
     wa = ka >= ip[I_SETTLE]
     ws = do_state and ks >= ip[I_SETTLE]
-    wk = ip[I_WKS] != 0
-    sos, wz = _f64(ip[I_WKSOS]), _f64(ip[I_WKZ])
-    b00, b01, b02, a01, a02 = sos[0], sos[1], sos[2], sos[4], sos[5]
-    b10, b11, b12, a11, a12 = sos[6], sos[7], sos[8], sos[10], sos[11]
-    b20, b21, b22, a21, a22 = sos[12], sos[13], sos[14], sos[16], sos[17]
-    b30, b31, b32, a31, a32 = sos[18], sos[19], sos[20], sos[22], sos[23]
     # a trace row only while the buffer has room (after a MuJoCo reset the calls can outnumber the
     # steps; the rollout then raises, it never writes past the buffer)
     cap, tcols = ip[I_TCAP], ip[I_TCOLS]
@@ -174,17 +172,22 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
     trs = ip[I_TRACE] != 0 and do_state and ks < cap
     tr = _f64(ip[I_TRACE] if (tra or trs) else ip[I_ACCF])
     basea, bases = ka * tcols, ks * tcols
-    kk = min(ks, T - 1) if do_state else 0              # road sample of the state part
-    kf = min(step, T - 1)                               # road sample of the forces
-    for c in range(n):
-        ca, ce = c * NA, c * NE
-        if do_acc:
+    bdof, bq, seatc = _i64(ip[I_BDOF]), _i64(ip[I_BQPOS]), _f64(ip[I_SEATC])
+    if do_acc:          # body and seat accelerations, the Wk weighting
+        wk = ip[I_WKS] != 0
+        sos, wz = _f64(ip[I_WKSOS]), _f64(ip[I_WKZ])
+        b00, b01, b02, a01, a02 = sos[0], sos[1], sos[2], sos[4], sos[5]
+        b10, b11, b12, a11, a12 = sos[6], sos[7], sos[8], sos[10], sos[11]
+        b20, b21, b22, a21, a22 = sos[12], sos[13], sos[14], sos[16], sos[17]
+        b30, b31, b32, a31, a32 = sos[18], sos[19], sos[20], sos[22], sos[23]
+        for c in range(n):
+            ca = c * NA
             seat = 0.0
             for r in range(D):
                 av = qacc[bdof[c * D + r]]
                 seat = seat + seatc[c * D + r] * av
                 if not np.isfinite(av):
-                    ev[ce + 1] = 1
+                    ev[c * NE + 1] = 1
                 if wa:
                     q = ca + 4 * r
                     acc[q] += av * av
@@ -227,29 +230,38 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
                     ax = abs(x)
                     if ax > acc[o + 5]:
                         acc[o + 5] = ax
-        if do_state:
+    if do_state and (ws or trs):      # body positions, window count
+        for c in range(n):
+            ca = c * NA
             if ws:
-                ev[ce] += 1
-                for r in range(D):
-                    pv = qpos[bq[c * D + r]]
+                ev[c * NE] += 1
+            for r in range(D):
+                pv = qpos[bq[c * D + r]]
+                if ws:
                     acc[ca + 4 * r + 3] += pv * pv
-            if trs:
-                for r in range(D):
-                    tr[bases + (c * D + r) * 3] = qpos[bq[c * D + r]]
+                if trs:
+                    tr[bases + (c * D + r) * 3] = pv
                     tr[bases + (c * D + r) * 3 + 1] = qvel[bdof[c * D + r]]
-        o = ca + 4 * D + 6
-        for j in range(K):
-            i = c * K + j
+    # struts: recorder (state part) and forces
+    sten, sc = _i64(ip[I_STEN]), _f64(ip[I_SC])
+    sacc, sev = _i64(ip[I_SACC]), _i64(ip[I_SEV])
+    sw, sdof, scoef = ip[I_SW], _i64(ip[I_SDOF]), _f64(ip[I_SCOEF])
+    struts_on = forces and ip[I_STRUTS_ON] != 0
+    iso = ip[I_ISO] != 0
+    stops_at_travel = ip[I_STOPS_AT_TRAVEL] != 0
+    if do_state or struts_on:
+        for i in range(n * K):
             b = i * NSC
-            L = ten_len[sten[i]]
-            Ld = ten_vel[sten[i]]
+            t = sten[i]
+            L = ten_len[t]
+            Ld = ten_vel[t]
             if do_state:
                 srs = L - sc[b + SC_REST]
                 x = -srs
                 nearhi, nearlo = sc[b + SC_NEARHI], sc[b + SC_NEARLO]
+                q, p = sacc[i], sev[i]
                 if not (abs(x) < 0.5) or not (abs(Ld) < 10.0):
-                    ev[ce + 1] = 1
-                q = o + 5 * j
+                    ev[p - 7 * (i % K) - 1] = 1            # the copy's unstable flag
                 if x > acc[q + 3]:
                     acc[q + 3] = x
                 if srs > acc[q + 4]:
@@ -260,7 +272,6 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
                         acc[q + 1] = srs
                     if srs > acc[q + 2]:
                         acc[q + 2] = srs
-                p = ce + 2 + 7 * j
                 # events: only near a limit, or while a flag is up (most steps skip all of it)
                 if x > nearhi or x < nearlo or ev[p + 6] != 0:
                     beyond = x > sc[b + SC_TCOMP] or x < -sc[b + SC_TEXT]
@@ -283,14 +294,16 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
                     tr[bases + 3 * n * D + i * 2] = x
                     tr[bases + 3 * n * D + i * 2 + 1] = -Ld
             if struts_on:
-                f = strut_force(L, Ld, sc, b, iso)
-                for w in range(sw):
-                    cf = scoef[i * sw + w]
-                    if cf != 0.0:
-                        qfrc[sdof[i * sw + w]] += cf * f
-        o += 5 * K
-        for j in range(M):
-            i = c * M + j
+                _scatter(qfrc, sdof, scoef, i, sw, strut_force(L, Ld, sc, b, iso))
+    # tires: recorder (state part) and road inputs
+    tten, tp = _i64(ip[I_TTEN]), _f64(ip[I_TP])
+    tacc, tev = _i64(ip[I_TACC]), _i64(ip[I_TEV])
+    ridx, rz, rr = _i64(ip[I_RIDX]), _f64(ip[I_RZ]), _f64(ip[I_RRATE])
+    tw, tdof, tcoef = ip[I_TW], _i64(ip[I_TDOF]), _f64(ip[I_TCOEF])
+    kk = min(ks, T - 1) if do_state else 0              # road sample of the state part
+    kf = min(step, T - 1)                               # road sample of the forces
+    if do_state or forces:
+        for i in range(n * M):
             b = i * NTP
             u = ridx[i]
             kt, l0, uni = tp[b + TP_K], tp[b + TP_L0], tp[b + TP_UNI] != 0.0
@@ -301,8 +314,7 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
                 if uni and tire < 0.0:
                     tire = 0.0
                 dtl = tire - tp[b + TP_STATIC]
-                q = o + 4 * j
-                p = ce + 2 + 7 * K + 3 * j
+                q, p = tacc[i], tev[i]
                 air = uni and tire <= 0.0
                 if uni:
                     if air and ev[p] == 0:
@@ -334,16 +346,13 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
                     cc = cc + z
                     if cc < 0.0:
                         kz = kz - cc * kt
-                for w in range(tw):
-                    cf = tcoef[i * tw + w]
-                    if cf != 0.0:
-                        qfrc[tdof[i * tw + w]] += cf * kz
-        if trs:
-            nq = ip[I_NQC]
-            cq = _i64(ip[I_CQPOS])
-            off = bases + 3 * n * D + 2 * n * K + 5 * n * M + c * nq
-            for q in range(nq):
-                tr[off + q] = qpos[cq[c * nq + q]]
+                _scatter(qfrc, tdof, tcoef, i, tw, kz)
+    if trs:
+        nq = ip[I_NQC]
+        cq = _i64(ip[I_CQPOS])
+        off = bases + 3 * n * D + 2 * n * K + 5 * n * M
+        for q in range(n * nq):
+            tr[off + q] = qpos[cq[q]]
 
 
 @njit(cache=True, nogil=True)

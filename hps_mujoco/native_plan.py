@@ -51,6 +51,13 @@ def _static(lay: BatchLayout) -> dict:
     st["seatc"] = np.stack([np.ones(n) if r == "heave" else (-seat[:, 0] if r == "pitch" else seat[:, 1])
                             for r in lay.body_dof], axis=-1).reshape(-1)
     st["cqpos"] = lay.copy_qpos.reshape(-1).astype(np.int64)
+    NA, NE = 4 * D + 6 + 5 * K + 4 * M, 2 + 7 * K + 3 * M      # accumulator and event columns per copy
+    c, j = np.divmod(np.arange(n * K), K)
+    st["sacc"], st["sev"] = c * NA + 4 * D + 6 + 5 * j, c * NE + 2 + 7 * j
+    c, j = np.divmod(np.arange(n * M), M)
+    st["tacc"], st["tev"] = c * NA + 4 * D + 6 + 5 * K + 4 * j, c * NE + 2 + 7 * K + 3 * j
+    for name in ("sacc", "sev", "tacc", "tev"):
+        st[name] = st[name].astype(np.int64)
     row = np.zeros(4 * D + 6 + 5 * K + 4 * M)        # accumulators before the first sample
     for r in range(D):
         row[4 * r + 1], row[4 * r + 2] = np.inf, -np.inf
@@ -74,6 +81,19 @@ def _static(lay: BatchLayout) -> dict:
     return st
 
 
+def _private(shape: tuple[int, ...], dtype: Any = np.float64, fill: np.ndarray | None = None) -> np.ndarray:
+    """A zeroed array (or a copy of ``fill``) on cache lines of its own: the callback writes it every
+    step, so it must not share a 64-byte line with another thread's arrays (false sharing)."""
+    dtype = np.dtype(dtype)
+    size = int(np.prod(shape)) * dtype.itemsize
+    buf = np.zeros(size + 256, dtype=np.uint8)
+    off = 128 - buf.ctypes.data % 64
+    out = buf[off:off + size].view(dtype).reshape(shape)
+    if fill is not None:
+        out[...] = fill
+    return out
+
+
 class Plan:
     """Everything the compiled callback reads and writes for one MjData: int64 and float64 plans
     whose slots hold the addresses of the arrays kept alive here (see native_kernels)."""
@@ -92,7 +112,7 @@ class Plan:
             keep.append(a)
             return a.ctypes.data
 
-        ip = np.zeros(k.I_SIZE, dtype=np.int64)
+        ip = _private((k.I_SIZE,), np.int64)
         fp = np.zeros(k.F_SIZE)
         fp[k.F_DT] = dt
         ip[k.I_N], ip[k.I_K], ip[k.I_M], ip[k.I_D] = n, K, M, D
@@ -114,8 +134,8 @@ class Plan:
         ip[k.I_RIDX] = addr(road.index.reshape(-1).astype(np.int64))
         ip[k.I_RZ], ip[k.I_RRATE] = addr(road.z), addr(road.rate)
         ip[k.I_BDOF], ip[k.I_BQPOS], ip[k.I_SEATC] = st["bdof"].ctypes.data, st["bq"].ctypes.data, st["seatc"].ctypes.data
-        self.acc = st["acc0"].copy()
-        self.events = np.zeros((n, 2 + 7 * K + 3 * M), dtype=np.int64)
+        self.acc = _private(st["acc0"].shape, fill=st["acc0"])
+        self.events = _private((n, 2 + 7 * K + 3 * M), np.int64)
         ip[k.I_ACCF], ip[k.I_ACCI] = self.acc.ctypes.data, self.events.ctypes.data
         fs = 1.0 / dt
         self.wk = WK_MIN_SAMPLE_RATE * (1 - 1e-12) <= fs <= WK_MAX_SAMPLE_RATE * (1 + 1e-12)
@@ -124,13 +144,15 @@ class Plan:
             raise RuntimeError(f"the native recorder runs four Wk sections, the design has {sos.shape[0]}")
         ip[k.I_WKS] = 4 if self.wk else 0
         ip[k.I_WKSOS] = addr(sos)
-        self.wz = np.zeros((n, 4, 2))
+        self.wz = _private((n, 4, 2))
         ip[k.I_WKZ] = self.wz.ctypes.data
         stops = bool(np.all(coeffs.x_comp == coeffs.travel_comp) and np.all(coeffs.x_ext == coeffs.travel_ext))
         ip[k.I_STOPS_AT_TRAVEL] = int(stops)
         ip[k.I_ISO] = int(coeffs.isothermal)   # as the NumPy kernel: the V0/V form only if the whole batch is isothermal
         self.trace_cols = st["trace_cols"]
         ip[k.I_CQPOS], ip[k.I_NQC] = st["cqpos"].ctypes.data, lay.copy_qpos.shape[1]
+        for slot, name in ((k.I_SACC, "sacc"), (k.I_SEV, "sev"), (k.I_TACC, "tacc"), (k.I_TEV, "tev")):
+            ip[slot] = st[name].ctypes.data
         self.trace = np.zeros((trace_rows, self.trace_cols)) if trace_rows else None
         ip[k.I_TRACE] = self.trace.ctypes.data if trace_rows else 0
         ip[k.I_TCAP], ip[k.I_TCOLS] = trace_rows, self.trace_cols
