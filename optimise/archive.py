@@ -139,6 +139,7 @@ class GridArchive:
         within_cube: Literal["random", "nearest"] = "nearest",
         truncation: Literal["grid", "distance"] = "grid",
         leaders: Literal["grid", "tournament"] = "grid",
+        extreme_leaders: bool = False,
     ) -> None:
         """Create an empty archive.
 
@@ -155,6 +156,9 @@ class GridArchive:
                 closest to its nearest neighbour, whatever its cube; see the module docstring).
             leaders: "grid" (Coello's cube roulette) or "tournament" (binary tournament, the member
                 farther from its nearest archive neighbour wins).
+            extreme_leaders: with "tournament", the per-objective minimum members count as
+                infinitely sparse, so they win every tournament they enter (as NSGA-II's crowding
+                distance treats the ends of a front).
         """
         if capacity < 1:
             raise ValueError("capacity must be >= 1")
@@ -173,6 +177,7 @@ class GridArchive:
             raise ValueError(f"unknown leader selection {leaders!r}")
         self.truncation = truncation
         self.leaders = leaders
+        self.extreme_leaders = bool(extreme_leaders)
         self.X = np.zeros((0, 0))
         self.F = np.zeros((0, 0))
         self.CV = np.zeros(0)
@@ -378,6 +383,8 @@ class GridArchive:
             return np.where(self.CV[a] <= self.CV[b], a, b)
         if self.leaders == "tournament":
             nn = self.nearest_distances()
+            if self.extreme_leaders:  # the ends of the front win every tournament (as crowding)
+                nn[np.argmin(self.F, axis=0)] = np.inf
             a = rng.integers(m, size=n)
             b = rng.integers(m, size=n)
             return np.where(nn[a] >= nn[b], a, b)

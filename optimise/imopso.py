@@ -149,6 +149,7 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 from pymoo.util.display.single import SingleObjectiveOutput
 
 from optimise.archive import GridArchive, constrained_dominates
+from optimise.leaders import de_move, polynomial_mutation, sbx
 
 __all__ = [
     "IMOPSO",
@@ -345,6 +346,12 @@ PAPER_CONFIG: dict[str, Any] = dict(
     mutation_floor=0.0, mutation_eta_m=20.0, leader_mutation=0.0,
     leader_mutation_ramp=False,
 )
+# Keys added after the stored suite runs, with the value that leaves the algorithm as it was.
+_LATE_KEYS: dict[str, Any] = dict(
+    leader_move="mutation", leader_partner="pbest", sbx_eta=20.0, leader_ramp_end=1.0, leader_ramp_min=0,
+    extreme_leaders=False, leader_velocity="keep", leader_pm_force=True,
+)
+PAPER_CONFIG.update(_LATE_KEYS)
 
 
 class IMOPSO(Algorithm):
@@ -409,8 +416,8 @@ class IMOPSO(Algorithm):
         coefficient_shift: Literal["paper", "opposite"] = "paper",
         max_velocity_rate: float = 0.5,
         boundary_velocity: float = -1.0,
-        constriction: bool | Literal["anneal"] = False,
-        anneal_power: float = 1.0,
+        constriction: bool | Literal["anneal"] = "anneal",
+        anneal_power: float = 0.1,
         random_factors: Literal["dimension", "particle"] = "particle",
         leader_x: float = 10.0,
         truncation_power: float = 3.0,
@@ -424,6 +431,14 @@ class IMOPSO(Algorithm):
         mutation_eta_m: float = 20.0,
         leader_mutation: float = 0.9,
         leader_mutation_ramp: bool = True,
+        leader_move: Literal["mutation", "sbx", "de"] = "sbx",
+        leader_partner: Literal["pbest", "archive"] = "archive",
+        sbx_eta: float = 30.0,
+        leader_ramp_end: float = 0.25,
+        leader_ramp_min: int = 10,
+        extreme_leaders: bool = True,
+        leader_velocity: Literal["keep", "zero", "move"] = "zero",
+        leader_pm_force: bool = False,
         sampling: Sampling | None = None,
         output: Any = None,
         **kwargs: Any,
@@ -431,6 +446,9 @@ class IMOPSO(Algorithm):
         self._config = {k: v for k, v in locals().items()
                         if k not in ("self", "kwargs", "output", "sampling", "__class__")}
         self._config["sampling"] = type(sampling).__name__ if sampling is not None else "FloatRandomSampling"
+        for k, neutral in _LATE_KEYS.items():  # settings added after stored suite runs: signature
+            if self._config.get(k) == neutral:  # unchanged while they keep their neutral value
+                del self._config[k]
         self._auto_output = output is None
         super().__init__(output=output, **kwargs)
         self.pop_size = int(pop_size)
@@ -467,6 +485,17 @@ class IMOPSO(Algorithm):
         self.mutation_eta_m = float(mutation_eta_m)
         self.leader_mutation = float(leader_mutation)
         self.leader_mutation_ramp = bool(leader_mutation_ramp)
+        if leader_move not in ("mutation", "sbx", "de") or leader_partner not in ("pbest", "archive"):
+            raise ValueError(f"unknown leader move {leader_move!r} / partner {leader_partner!r}")
+        self.leader_move, self.leader_partner, self.sbx_eta = leader_move, leader_partner, float(sbx_eta)
+        self.leader_ramp_end = float(leader_ramp_end)
+        self.leader_ramp_min = int(leader_ramp_min)
+        self.extreme_leaders = bool(extreme_leaders)
+        if leader_velocity not in ("keep", "zero", "move"):
+            raise ValueError(f"unknown leader velocity {leader_velocity!r}")
+        self.leader_velocity = leader_velocity
+        self.leader_pm_force = bool(leader_pm_force)
+        self.move_source: np.ndarray | None = None  # last generation: 0 flew, 1 eq. 25, 2 leader move
         self.n_leader_mutated = 0
         self.sampling = sampling if sampling is not None else FloatRandomSampling()
 
@@ -526,6 +555,7 @@ class IMOPSO(Algorithm):
             regrid=self.regrid,
             keep_extremes=self.keep_extremes,
             within_cube=self.within_cube,
+            extreme_leaders=self.extreme_leaders,
         )
 
     @staticmethod
@@ -664,34 +694,40 @@ class IMOPSO(Algorithm):
         if self.leader_mutation > 0.0 and len(grid) and self.problem.n_obj > 1:
             q = self.leader_mutation
             if self.leader_mutation_ramp:
-                q *= min(max(t / self.t_max, 0.0), 1.0)
+                ramp = max(self.leader_ramp_end * self.t_max, min(self.leader_ramp_min, self.t_max))
+                q *= min(max(t / ramp, 0.0), 1.0)
             rows = np.flatnonzero(~mutate & (rng.random(n) < q))
             if len(rows):
-                Xn[rows] = self._polynomial_mutation(L[rows], rng)
+                P = L[rows]
+                if self.leader_move == "sbx":
+                    if self.leader_partner == "pbest":
+                        B = self.pbest_X[rows]
+                    else:
+                        B = grid.X[grid.select_leaders(len(rows), rng)]
+                    P = sbx(P, B, self.xl, self.xu, rng, self.sbx_eta)
+                elif self.leader_move == "de":
+                    A = grid.X[rng.integers(len(grid), size=len(rows))]
+                    B = grid.X[rng.integers(len(grid), size=len(rows))]
+                    P = de_move(P, A, B, self.xl, self.xu, rng)
+                force = self.leader_move == "mutation" or self.leader_pm_force
+                Xn[rows] = self._polynomial_mutation(P, rng, force_one=force)
                 self.n_leader_mutated = len(rows)
+                if self.leader_velocity == "zero":
+                    V[rows] = 0.0
+                elif self.leader_velocity == "move":
+                    V[rows] = np.clip(Xn[rows] - self.X[rows], -self.v_max, self.v_max)
+        src = mutate.astype(np.int8)
+        if self.n_leader_mutated:
+            src[rows] = 2
+        self.move_source = src
 
         self.V = V
         return Population.new("X", Xn)
 
-    def _polynomial_mutation(self, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Deb's polynomial mutation (the bounded form used by NSGA-II and SMPSO): every variable
-        with probability 1 / n_var (at least one per row), distribution index ``mutation_eta_m``."""
-        m, n_var = X.shape
-        mask = rng.random((m, n_var)) < 1.0 / n_var
-        mask[np.arange(m), rng.integers(n_var, size=m)] = True
-        xl, xu = self.xl[None, :], self.xu[None, :]
-        width = np.where(xu - xl > 0, xu - xl, 1.0)
-        d1 = (X - xl) / width
-        d2 = (xu - X) / width
-        u = rng.random((m, n_var))
-        e = self.mutation_eta_m + 1.0
-        mpow = 1.0 / e
-        lo = u <= 0.5
-        xy = np.where(lo, 1.0 - d1, 1.0 - d2)
-        val = np.where(lo, 2.0 * u + (1.0 - 2.0 * u) * xy**e, 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * xy**e)
-        dq = np.where(lo, val**mpow - 1.0, 1.0 - val**mpow)
-        Y = np.clip(X + dq * width, xl, xu)
-        return np.where(mask, Y, X)
+    def _polynomial_mutation(self, X: np.ndarray, rng: np.random.Generator, force_one: bool = True) -> np.ndarray:
+        """Deb's polynomial mutation, every variable with probability 1 / n_var (at least one per
+        row if ``force_one``), index ``mutation_eta_m`` (``optimise.leaders.polynomial_mutation``)."""
+        return polynomial_mutation(X, self.xl, self.xu, rng, self.mutation_eta_m, force_one=force_one)
 
     def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         assert infills is not None, "IMOPSO uses the ask-and-tell interface: infills are required"

@@ -88,12 +88,22 @@ def test_bootstrap_band_shrinks_with_agreement() -> None:
 
 def test_paper_configuration_is_the_old_default() -> None:
     from optimise.algorithms import make_algorithm
-    from optimise.imopso import IMOPSO, MOPSO, PAPER_CONFIG
+    from optimise.imopso import _LATE_KEYS, IMOPSO, MOPSO, PAPER_CONFIG
 
     paper = IMOPSO.paper().config()
-    assert all(paper[k] == v for k, v in PAPER_CONFIG.items())
+    # settings added after the stored suite runs are left out of config() at their neutral value
+    assert set(PAPER_CONFIG) - set(paper) <= set(_LATE_KEYS)
+    assert all(paper.get(k, _LATE_KEYS.get(k)) == v for k, v in PAPER_CONFIG.items())
+    alg = IMOPSO.paper()
+    assert all(getattr(alg, k) == v for k, v in _LATE_KEYS.items())
     assert make_algorithm("imopso", 10, paper=True).config() == paper | {"pop_size": 10}
     mopso = MOPSO().config()
     assert not (mopso["adaptive_inertia"] or mopso["dynamic_coefficients"] or mopso["adaptive_mutation"])
     assert mopso["archive_truncation"] == "grid" and mopso["leader_mutation"] == 0.0
     assert IMOPSO().config()["leader_mutation"] > 0.0
+
+
+def test_stored_signatures_of_the_paper_configuration_and_mopso_are_unchanged() -> None:
+    # the suite's stored runs of imopso_paper and mopso (and Table 2) are keyed on these
+    assert bs.signature("imopso_paper", 100) == "ea0a6a315d"
+    assert bs.signature("mopso", 100) == "e1e60eb384"
