@@ -16,7 +16,10 @@
   costs about 8 % more per copy than a 64-copy one, floor included); ``truck_64``: 64 trucks (4 struts, 6 tires each) with the NumPy engine, per
   truck-candidate-step (``truck_native_64`` with the native engine);
 * ``processes_2_capacity``: what this machine allows in parallel: the throughput of two independent
-  processes running the floor at once, over one process alone (DESIGN.md §9).
+  processes running the floor at once, over one process alone (DESIGN.md §9);
+  ``processes_2_native_capacity``: the same with two processes running ``native_64``, the work
+  ``threads_2_64`` runs on two threads (on this VM two busy cores slow each other down, more so
+  for the native engine's work than for the floor's, so this is the like-for-like capacity).
 
 ``batched_N``, ``naive``, ``hfield_N`` and ``truck_64`` use the NumPy engine; ``floor_64`` is the
 batched model of 64 quarter vehicles stepped by the native engine's C loop (``mujoco.rollout`` in
@@ -90,18 +93,24 @@ def time_floor(n: int, steps: int, dt: float, integrator: str, chunk: int = 4096
     return (time.perf_counter() - t0) / (n * steps) * 1e6
 
 
-_FLOOR_CHILD = ("import sys, json; from hps_mujoco.bench import time_floor; "
-                "print(json.dumps(min(time_floor(64, int(sys.argv[1]), 1e-3, sys.argv[2]) for _ in range(2))))")
+_CHILD = {
+    "floor": ("import sys, json; from hps_mujoco.bench import time_floor; "
+              "print(json.dumps(min(time_floor(64, int(sys.argv[1]), 1e-3, sys.argv[2]) for _ in range(2))))"),
+    "native": ("import sys, json; from hps_mujoco.bench import time_batched; "
+               "print(json.dumps(min(time_batched(64, int(sys.argv[1]), 1e-3, sys.argv[2], engine='native') "
+               "for _ in range(2))))"),
+}
 
 
-def processes_capacity(steps: int, integrator: str) -> float:
-    """Throughput of two processes running the floor at once over one process alone (1 = no gain,
-    2 = two full cores); each figure is a separate Python process."""
+def processes_capacity(steps: int, integrator: str, what: str = "floor") -> float:
+    """Throughput of two processes running the same work at once over one process alone (1 = no
+    gain, 2 = two full cores); each figure is a separate Python process. ``what``: ``floor`` (the
+    batched model of 64 with no callback, DESIGN.md section 9) or ``native`` (native_64)."""
     import subprocess
     import sys
 
     def start() -> subprocess.Popen:
-        return subprocess.Popen([sys.executable, "-c", _FLOOR_CHILD, str(steps), integrator],
+        return subprocess.Popen([sys.executable, "-c", _CHILD[what], str(steps), integrator],
                                 stdout=subprocess.PIPE, text=True)
 
     alone = float(start().communicate()[0])
@@ -204,6 +213,10 @@ def run_bench(steps: int = 2000, repeats: int = 3, dt: float = 1e-3, integrator:
         out["processes_2_capacity"] = cap
         if native:
             ratios["threads_2_speedup_over_processes_2_capacity"] = ratios["threads_2_speedup"] / cap
+            say("two processes running the native engine at once")
+            ncap = processes_capacity(steps, integrator, "native")
+            out["processes_2_native_capacity"] = ncap
+            ratios["threads_2_speedup_over_processes_2_native_capacity"] = ratios["threads_2_speedup"] / ncap
     out["settings"] = {"steps": steps, "repeats": repeats, "dt": dt, "integrator": integrator,
                        "naive_candidates": NAIVE_CANDIDATES, "road": BENCH_ROAD.describe(),
                        "native": native, "native_unavailable_reason": available()[1]}
@@ -216,7 +229,9 @@ def format_bench(result: dict) -> str:
     lines += [f"  {k:<12} {v:8.3f}" for k, v in result["us_per_candidate_step"].items()]
     lines += ["ratios:"] + [f"  {k:<44} {v:6.2f}" for k, v in result["ratios"].items()]
     if "processes_2_capacity" in result:
-        lines.append(f"two processes at once: {result['processes_2_capacity']:.2f}x the throughput of one")
+        lines.append(f"two processes at once: {result['processes_2_capacity']:.2f}x the throughput of one (floor)")
+    if "processes_2_native_capacity" in result:
+        lines.append(f"two processes at once: {result['processes_2_native_capacity']:.2f}x the throughput of one (native)")
     s = result["settings"]
     lines.append(f"({s['steps']} steps, best of {s['repeats']}, dt {s['dt']} s, {s['integrator']})")
     return "\n".join(lines)

@@ -142,6 +142,12 @@ def _scatter(qfrc, dof, coef, i, w, f):
     """qfrc[dof] += coef f over the ``w`` wrap terms of element ``i`` (zero terms are padding)."""
     if w == 1:
         qfrc[dof[i]] += coef[i] * f
+    elif w == 2:
+        c0, c1 = coef[2 * i], coef[2 * i + 1]
+        if c0 != 0.0:
+            qfrc[dof[2 * i]] += c0 * f
+        if c1 != 0.0:
+            qfrc[dof[2 * i + 1]] += c1 * f
     else:
         for q in range(i * w, i * w + w):
             c = coef[q]
@@ -173,75 +179,88 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
     tr = _f64(ip[I_TRACE] if (tra or trs) else ip[I_ACCF])
     basea, bases = ka * tcols, ks * tcols
     bdof, bq, seatc = _i64(ip[I_BDOF]), _i64(ip[I_BQPOS]), _f64(ip[I_SEATC])
-    if do_acc:          # body and seat accelerations, the Wk weighting
-        wk = ip[I_WKS] != 0
-        sos, wz = _f64(ip[I_WKSOS]), _f64(ip[I_WKZ])
-        b00, b01, b02, a01, a02 = sos[0], sos[1], sos[2], sos[4], sos[5]
-        b10, b11, b12, a11, a12 = sos[6], sos[7], sos[8], sos[10], sos[11]
-        b20, b21, b22, a21, a22 = sos[12], sos[13], sos[14], sos[16], sos[17]
-        b30, b31, b32, a31, a32 = sos[18], sos[19], sos[20], sos[22], sos[23]
+    wk = do_acc and ip[I_WKS] != 0
+    sos, wz = _f64(ip[I_WKSOS]), _f64(ip[I_WKZ])
+    b00, b01, b02, a01, a02 = sos[0], sos[1], sos[2], sos[4], sos[5]
+    b10, b11, b12, a11, a12 = sos[6], sos[7], sos[8], sos[10], sos[11]
+    b20, b21, b22, a21, a22 = sos[12], sos[13], sos[14], sos[16], sos[17]
+    b30, b31, b32, a31, a32 = sos[18], sos[19], sos[20], sos[22], sos[23]
+    if do_acc or ws or trs:
         for c in range(n):
             ca = c * NA
-            seat = 0.0
-            for r in range(D):
-                av = qacc[bdof[c * D + r]]
-                seat = seat + seatc[c * D + r] * av
-                if not np.isfinite(av):
-                    ev[c * NE + 1] = 1
+            if do_acc:          # body and seat accelerations, the Wk weighting
+                if D == 1:
+                    av = qacc[bdof[c]]
+                    seat = 0.0 + seatc[c] * av
+                    if not np.isfinite(av):
+                        ev[c * NE + 1] = 1
+                    if wa:
+                        acc[ca] += av * av
+                        if av < acc[ca + 1]:
+                            acc[ca + 1] = av
+                        if av > acc[ca + 2]:
+                            acc[ca + 2] = av
+                    if tra:
+                        tr[basea + c * 3 + 2] = av
+                else:
+                    seat = 0.0
+                    for r in range(D):
+                        av = qacc[bdof[c * D + r]]
+                        seat = seat + seatc[c * D + r] * av
+                        if not np.isfinite(av):
+                            ev[c * NE + 1] = 1
+                        if wa:
+                            q = ca + 4 * r
+                            acc[q] += av * av
+                            if av < acc[q + 1]:
+                                acc[q + 1] = av
+                            if av > acc[q + 2]:
+                                acc[q + 2] = av
+                        if tra:
+                            tr[basea + (c * D + r) * 3 + 2] = av
+                o = ca + 4 * D
                 if wa:
-                    q = ca + 4 * r
-                    acc[q] += av * av
-                    if av < acc[q + 1]:
-                        acc[q + 1] = av
-                    if av > acc[q + 2]:
-                        acc[q + 2] = av
-                if tra:
-                    tr[basea + (c * D + r) * 3 + 2] = av
-            o = ca + 4 * D
-            if wa:
-                acc[o] += seat * seat
-                if seat < acc[o + 1]:
-                    acc[o + 1] = seat
-                if seat > acc[o + 2]:
-                    acc[o + 2] = seat
-            if wk:      # ISO 2631-1 Wk: four direct form II transposed sections (as scipy's sosfilt)
-                zb = c * 8
-                x = seat
-                z0, z1 = wz[zb], wz[zb + 1]
-                y = b00 * x + z0
-                wz[zb], wz[zb + 1] = b01 * x - a01 * y + z1, b02 * x - a02 * y
-                x = y
-                z0, z1 = wz[zb + 2], wz[zb + 3]
-                y = b10 * x + z0
-                wz[zb + 2], wz[zb + 3] = b11 * x - a11 * y + z1, b12 * x - a12 * y
-                x = y
-                z0, z1 = wz[zb + 4], wz[zb + 5]
-                y = b20 * x + z0
-                wz[zb + 4], wz[zb + 5] = b21 * x - a21 * y + z1, b22 * x - a22 * y
-                x = y
-                z0, z1 = wz[zb + 6], wz[zb + 7]
-                y = b30 * x + z0
-                wz[zb + 6], wz[zb + 7] = b31 * x - a31 * y + z1, b32 * x - a32 * y
-                x = y
-                if wa:
-                    x2 = x * x
-                    acc[o + 3] += x2
-                    acc[o + 4] += x2 * x2
-                    ax = abs(x)
-                    if ax > acc[o + 5]:
-                        acc[o + 5] = ax
-    if do_state and (ws or trs):      # body positions, window count
-        for c in range(n):
-            ca = c * NA
-            if ws:
-                ev[c * NE] += 1
-            for r in range(D):
-                pv = qpos[bq[c * D + r]]
+                    acc[o] += seat * seat
+                    if seat < acc[o + 1]:
+                        acc[o + 1] = seat
+                    if seat > acc[o + 2]:
+                        acc[o + 2] = seat
+                if wk:      # ISO 2631-1 Wk: four direct form II transposed sections (as scipy's sosfilt)
+                    zb = c * 8
+                    x = seat
+                    z0, z1 = wz[zb], wz[zb + 1]
+                    y = b00 * x + z0
+                    wz[zb], wz[zb + 1] = b01 * x - a01 * y + z1, b02 * x - a02 * y
+                    x = y
+                    z0, z1 = wz[zb + 2], wz[zb + 3]
+                    y = b10 * x + z0
+                    wz[zb + 2], wz[zb + 3] = b11 * x - a11 * y + z1, b12 * x - a12 * y
+                    x = y
+                    z0, z1 = wz[zb + 4], wz[zb + 5]
+                    y = b20 * x + z0
+                    wz[zb + 4], wz[zb + 5] = b21 * x - a21 * y + z1, b22 * x - a22 * y
+                    x = y
+                    z0, z1 = wz[zb + 6], wz[zb + 7]
+                    y = b30 * x + z0
+                    wz[zb + 6], wz[zb + 7] = b31 * x - a31 * y + z1, b32 * x - a32 * y
+                    x = y
+                    if wa:
+                        x2 = x * x
+                        acc[o + 3] += x2
+                        acc[o + 4] += x2 * x2
+                        ax = abs(x)
+                        if ax > acc[o + 5]:
+                            acc[o + 5] = ax
+            if ws or trs:       # body positions, window count
                 if ws:
-                    acc[ca + 4 * r + 3] += pv * pv
-                if trs:
-                    tr[bases + (c * D + r) * 3] = pv
-                    tr[bases + (c * D + r) * 3 + 1] = qvel[bdof[c * D + r]]
+                    ev[c * NE] += 1
+                for r in range(D):
+                    pv = qpos[bq[c * D + r]]
+                    if ws:
+                        acc[ca + 4 * r + 3] += pv * pv
+                    if trs:
+                        tr[bases + (c * D + r) * 3] = pv
+                        tr[bases + (c * D + r) * 3 + 1] = qvel[bdof[c * D + r]]
     # struts: recorder (state part) and forces
     sten, sc = _i64(ip[I_STEN]), _f64(ip[I_SC])
     sacc, sev = _i64(ip[I_SACC]), _i64(ip[I_SEV])

@@ -161,9 +161,11 @@ def test_bench_json_keys(capsys):
     # the keys it always had, and those of the native engine (issue 9) and the truck (issue 8)
     assert set(r["us_per_candidate_step"]) >= {"batched_1", "batched_16", "batched_64", "batched_256",
                                                "naive", "floor_64", "hfield_1", "hfield_16", "hfield_64",
-                                               "native_64", "native_256", "threads_2_64", "truck_64"}
+                                               "native_64", "native_256", "threads_2_64", "threads_2_split_64",
+                                               "truck_64"}
     assert set(r["ratios"]) >= {"naive_over_batched_64", "batched_64_over_floor_64", "hfield_64_over_batched_64",
                                 "native_64_over_floor_64", "naive_over_native_64", "numpy_64_over_native_64",
                                 "threads_2_speedup", "truck_64_over_batched_64"}
-    assert r["processes_2_capacity"] > 0
+    assert r["processes_2_capacity"] > 0 and r["processes_2_native_capacity"] > 0
+    assert "threads_2_speedup_over_processes_2_native_capacity" in r["ratios"]
     assert all(v > 0 for v in r["us_per_candidate_step"].values())
