@@ -16,8 +16,8 @@ settings, road mode and heightfield.
 Headless batches (the default, what the engines step): each copy is the vehicle without its geoms,
 sites and sensors, which only draw it; every body keeps the mass, centre of mass and inertia the
 compiler gave it from its geoms, as an explicit inertial (:func:`headless_spec`). Drawing it
-(:mod:`viz.rerun_log`) asks for ``headless=False``. The recorder sensor of the NumPy engine
-(``recorder=True``) is the only sensor of a batch.
+(:mod:`viz.rerun_log`) asks for ``headless=False``. A batch has no sensors: both engines record in
+their passive callbacks.
 """
 
 from __future__ import annotations
@@ -36,7 +36,6 @@ from .passive import compile_spec
 from .vehicles import vehicle_name, vehicle_spec
 from .vehicles.contract import VehicleContract, check_fixed_tendons, read_contract, static_loads
 
-RECORDER_SENSOR = "hps_recorder"     # the user sensor whose callback records every step at t_k
 _J, _T, _S = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_TENDON, mujoco.mjtObj.mjOBJ_SITE
 
 
@@ -234,16 +233,14 @@ def _wraps(model: mujoco.MjModel, tendons: np.ndarray) -> tuple:
 
 
 def build_batch(vehicles: Sequence[Any], dt: float = 1e-3, integrator: str = "rk4", road_mode: str = "plate",
-                hfield_road: HfieldRoad | None = None, *, headless: bool = True,
-                recorder: bool = False) -> tuple[mujoco.MjModel, BatchLayout]:
+                hfield_road: HfieldRoad | None = None, *, headless: bool = True) -> tuple[mujoco.MjModel, BatchLayout]:
     """Compile N = len(vehicles) copies of one vehicle type into one model.
 
     vehicles: parameter dataclasses, one per copy (same contract: same struts and tires by name,
     same gravity); dt s; integrator ``euler`` / ``implicitfast`` / ``rk4``; road_mode ``plate`` or
     ``hfield`` (then ``hfield_road`` is the gridded road); headless: the copies without geoms,
-    sites and sensors (same dynamics; ``False`` to draw them); recorder: add the NumPy engine's
-    recorder sensor (the only sensor of a batch). Returns the model and its layout. Contacts,
-    constraints and other unused stages are disabled.
+    sites and sensors (same dynamics; ``False`` to draw them). Returns the model and its layout.
+    Contacts, constraints and other unused stages are disabled.
     """
     if len(vehicles) == 0:
         raise ParameterError("a batch needs at least one candidate (n >= 1)")
@@ -270,9 +267,6 @@ def build_batch(vehicles: Sequence[Any], dt: float = 1e-3, integrator: str = "rk
     lane_y = mode.decorate(scene, hfield_road, u0, n)
     for i, (unit, spec) in enumerate(resolved):
         scene.attach(spec.copy(), frame=mode.mount(scene, unit, i, lane_y), prefix=copy_prefix(i))
-    if recorder:
-        scene.add_sensor(name=RECORDER_SENSOR, type=mujoco.mjtSensor.mjSENS_USER, dim=1,
-                         needstage=mujoco.mjtStage.mjSTAGE_ACC, datatype=mujoco.mjtDataType.mjDATATYPE_REAL)
     model = compile_spec(scene)
     return model, _layout(model, n, units, road_mode, hfield_road, lane_y)
 
@@ -325,18 +319,17 @@ _CACHE_SIZE = 8
 
 
 def cached_batch(vehicles: tuple, dt: float, integrator: str, road_mode: str = "plate",
-                 hfield_road: HfieldRoad | None = None, *, headless: bool = True,
-                 recorder: bool = False) -> tuple[mujoco.MjModel, BatchLayout]:
+                 hfield_road: HfieldRoad | None = None, *, headless: bool = True) -> tuple[mujoco.MjModel, BatchLayout]:
     """:func:`build_batch` through one LRU cache (the strut designs are not part of the model, so an
     optimiser reuses one compiled model for every generation)."""
     v0 = vehicles[0] if len(vehicles) else None
     # n copies of one vehicle object (every optimiser batch): a short key, no n hashes per call
     same = ("x", v0, len(vehicles)) if all(v is v0 for v in vehicles) else tuple(vehicles)
     key = (same, float(dt), integrator, road_mode,
-           None if hfield_road is None else (hfield_road.digest, hfield_road.ncol), headless, recorder)
+           None if hfield_road is None else (hfield_road.digest, hfield_road.ncol), headless)
     hit = _CACHE.get(key)
     if hit is None:
-        hit = build_batch(list(vehicles), dt, integrator, road_mode, hfield_road, headless=headless, recorder=recorder)
+        hit = build_batch(list(vehicles), dt, integrator, road_mode, hfield_road, headless=headless)
         _CACHE[key] = hit
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)

@@ -15,8 +15,9 @@ and no rollout can start while it compiles, so no step ever runs without its for
 The NumPy handlers: :class:`StrutHandler` (passive stage) adds, for every copy, the strut forces
 (eq. 16) along the strut tendons, the road input kt z_r(t) along the tire tendons (interpolated
 linearly inside a step) and, for unilateral tires, the cancellation of a stretched tire's pull;
-:class:`Recorder` (the recorder sensor, acceleration stage, once per step at t_k) copies the
-tendon lengths and rates and ``qacc`` into chunk buffers.
+:class:`Recorder` (called first in the passive stage, once per step for the state at t_k and once
+for the accelerations computed from it) copies the tendon lengths and rates, ``qpos`` and ``qacc``
+into chunk buffers.
 """
 
 from __future__ import annotations
@@ -276,28 +277,65 @@ class StrutHandler:
 
 
 class Recorder:
-    """The NumPy engine's recorder: at the acceleration stage of every step (t_k) copies whole
-    ``ten_length``, ``ten_velocity``, ``qacc`` and ``qpos`` rows (and ``qvel`` for traces) into
-    (chunk, size) buffers; ``rows`` counts the rows written since :meth:`rewind`."""
+    """The NumPy engine's recorder, called first in every passive stage: copies the whole
+    ``ten_length``, ``ten_velocity`` and ``qpos`` rows (and ``qvel`` for traces) of the state at t_k
+    at the first evaluation of step k, and the ``qacc`` row MuJoCo computed from that state when it
+    is next available: still in ``qacc`` at the next passive stage (RK4: the step's second
+    evaluation; Euler and implicitfast: the next step) or after the chunk (:meth:`flush`). So the
+    batch needs no sensor, as in the native engine. Buffers (chunk, size): ten_length,
+    ten_velocity, qacc, qpos(, qvel); ``rows`` counts the rows written since :meth:`rewind`."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, chunk: int, traces: bool) -> None:
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, chunk: int, traces: bool,
+                 integrator: str = "euler") -> None:
         self.data_address = data._address
         src = [data.ten_length, data.ten_velocity, data.qacc, data.qpos] + ([data.qvel] if traces else [])
         self.buffers = [np.empty((chunk, s.shape[0])) for s in src]
-        self._pairs = list(zip(self.buffers, src))
+        self._state = [p for i, p in enumerate(zip(self.buffers, src)) if i != 2]
+        self._qacc = data.qacc
+        self._nstage = len(stage_fractions(integrator))
         self._capacity = chunk
+        self._calls = 0
+        self._pending = -1       # row whose accelerations are still to be copied (Euler, implicitfast)
         self.rows = 0
 
     def rewind(self) -> None:
+        self.flush()
         self.rows = 0
 
-    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData, stage: int) -> None:
-        if d._address != self.data_address:
-            forward_unknown("sensor", m, d, stage)
-            return
+    def flush(self) -> None:
+        """Copy the accelerations of the last recorded step (after a chunk)."""
+        if self._pending >= 0:
+            self.buffers[2][self._pending] = self._qacc
+            self._pending = -1
+
+    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        call = self._calls
+        self._calls = call + 1
+        stage = call % self._nstage
         j = self.rows
-        self.rows = j + 1
-        if j >= self._capacity:        # more calls than steps (MuJoCo reset the data): the rollout raises
+        if stage == 0:
+            self.flush()
+            self.rows = j + 1
+            if j >= self._capacity:    # more calls than steps (MuJoCo reset the data): the rollout raises
+                return
+            for buf, src in self._state:
+                buf[j] = src
+            if self._nstage == 1:
+                self._pending = j
+        elif stage == 1 and 0 < j <= self._capacity:      # RK4: this step's accelerations
+            self.buffers[2][j - 1] = self._qacc
+
+
+def recording(recorder: Recorder, handler: Handler | None) -> Handler:
+    """The NumPy engine's passive callback: the recorder first, then the strut handler (if any);
+    other data are forwarded."""
+    address = recorder.data_address
+
+    def passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if d._address != address:
+            forward_unknown("passive", m, d)
             return
-        for buf, src in self._pairs:
-            buf[j] = src
+        recorder(m, d)
+        if handler is not None:
+            handler(m, d)
+    return passive

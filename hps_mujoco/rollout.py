@@ -3,9 +3,10 @@
 One model holds N attached copies of a contract vehicle (:func:`hps_mujoco.batch.build_batch`):
 the quarter vehicle (one strut, one tire) or the truck (four struts, six tires) alike. Per step,
 the engine's passive callback adds every strut force (eq. 16) and every road input, and its
-recorder (the acceleration-stage sensor callback, once per step at t_k) copies the state; the
-step loop itself is ``mj_step(model, data, nstep=chunk)``, and each chunk is reduced to the
-metrics (:class:`hps_mujoco.reduce.Reducer`). Engines (:data:`ENGINES`): ``numpy`` (the reference:
+recorder copies the state at t_k and the accelerations computed from it (both in the passive stage:
+the accelerations are still in ``qacc`` at the next evaluation); the step loop itself is
+``mj_step(model, data, nstep=chunk)``, and each chunk is reduced to the metrics
+(:class:`hps_mujoco.reduce.Reducer`). Engines (:data:`ENGINES`): ``numpy`` (the reference:
 NumPy callbacks) and ``native`` (:mod:`hps_mujoco.native`: the same computation compiled with
 numba, no Python per step, batches split over threads).
 
@@ -14,8 +15,8 @@ Road modes: ``plate`` (default, the paper's excitation: the road rises under sta
 tracks, :mod:`hps_mujoco.hfield`; its tires are always unilateral). Only the road inputs differ.
 
 Timing: the sample k of every signal is at t_k = k dt: the state before step k and the
-accelerations MuJoCo computed from it (the recorder runs at the acceleration stage of the step's
-first evaluation, also for RK4). Metrics cover t_k >= settle.
+accelerations MuJoCo computed from it at the step's first evaluation (also for RK4). Metrics cover
+t_k >= settle.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 from .batch import BatchLayout, cached_batch, vehicle_unit
 from .model import check_integrator, check_timestep
 from .params import ParameterError, QuarterVehicleParams, StrutParams
-from .passive import Recorder, StrutHandler, callbacks
+from .passive import Recorder, StrutHandler, callbacks, recording
 from .reduce import UNSTABLE_DEFLECTION_M, UNSTABLE_VELOCITY_MPS, Reducer  # noqa: F401 (re-exported)
 from .road_inputs import RoadInputs
 from .road_modes import ROAD_MODES, road_mode as mode_of
@@ -155,7 +156,7 @@ def simulate_batch(struts: Sequence[Any], road: Any, vehicle: Any = QuarterVehic
     if not road_delay and not mode.delays_optional:
         raise ParameterError(f"road_delay=False (in-phase inputs) does not exist in the {road_mode} road mode")
     groups = [_prepare(list(vehicles[lo:hi]), list(struts[lo:hi]), road, s, road_mode, speed, hfield_spacing,
-                       road_delay, recorder=engine == "numpy") for lo, hi in _split(n, threads)]
+                       road_delay) for lo, hi in _split(n, threads)]
     info = _info(road, s.n_steps, n, road_mode, groups[0].hroad)
     if engine == "native":
         from .native import run_native
@@ -190,10 +191,10 @@ class Prepared:
 
 
 def _prepare(vehicles: list, struts: list, road: Any, s: RolloutSettings, road_mode: str, speed: float | None,
-             hfield_spacing: float | None, road_delay: bool = True, recorder: bool = False) -> Prepared:
+             hfield_spacing: float | None, road_delay: bool = True) -> Prepared:
     mode = ROAD_MODES[road_mode]
     hroad = mode.grid(road, s, speed, hfield_spacing, vehicle_unit(vehicles[0]))
-    model, lay = cached_batch(tuple(vehicles), s.dt, s.integrator, road_mode, hroad, recorder=recorder)
+    model, lay = cached_batch(tuple(vehicles), s.dt, s.integrator, road_mode, hroad)
     coeffs = StrutCoefficients.from_params(strut_designs(struts, lay), lay.strut_load.reshape(-1))
     inputs = mode.inputs(model, lay, road, s.n_steps, s.dt, speed, hroad, road_delay)
     unilateral = mode.unilateral(lay.units, lay.M)
@@ -236,16 +237,17 @@ def _run_numpy(model: mujoco.MjModel, lay: BatchLayout, coeffs: StrutCoefficient
     n_steps = s.n_steps
     chunk = max(1, min(int(s.chunk_steps), n_steps))
     handler = StrutHandler(model, data, lay, coeffs, rest, inputs, unilateral, s.integrator)
-    recorder = Recorder(model, data, chunk, traces)
+    recorder = Recorder(model, data, chunk, traces, s.integrator)
     reducer = make_reducer(lay, coeffs, rest, unilateral, s)
     collect = TraceCollector(lay, coeffs, inputs) if traces else None
     dofs = list(lay.body_dof.values())
-    with callbacks(data, passive=handler if strut_callback else None, sensor=recorder):
+    with callbacks(data, passive=recording(recorder, handler if strut_callback else None)):
         k0 = 0
         while k0 < n_steps:
             rows = min(chunk, n_steps - k0)
             recorder.rewind()
             mujoco.mj_step(model, data, nstep=rows)
+            recorder.flush()
             check_warnings(data)
             if recorder.rows != rows:
                 raise RuntimeError(f"the recorder saw {recorder.rows} of {rows} steps")
