@@ -10,10 +10,11 @@ Two configurations (issue 11):
       Coello's grid-archive MOPSO, exactly as described below.  The paper's Table 2 reproduction
       uses it (``optimise.algorithms.make_algorithm(name, pop, paper=True)``); ``MOPSO`` is it with
       the three improvements off.
-    * ``IMOPSO()`` (the default) keeps the three mechanisms, each switchable as before, and changes
-      two things that the paper does not specify or that measurably fail on standard problems
-      (``python -m optimise.bench_suite``; numbers are medians over seeds at 25,000 evaluations,
-      HV normalised by the true front, reference 1.1):
+    * ``IMOPSO()`` (the default) keeps the three mechanisms (eqs. 22-25), each switchable as before,
+      and changes what the paper does not specify or what measurably fails on standard problems
+      (``python -m optimise.bench_suite``: 25,000 evaluations, pop 100, HV normalised by the true
+      front, reference 1.1; "k seeds" = median over seeds 0..k-1).  It is a swarm/GA hybrid: late in
+      the run most particles are placed by recombining archive leaders instead of flying.
 
       1. Archive and leaders in objective space by distance, not by the grid
          (``archive_truncation="distance"``, ``leader_selection="tournament"``).  With 30
@@ -22,29 +23,55 @@ Two configurations (issue 11):
          Coello's leader selection and truncation become uniform random choices.  Truncation now
          removes, one at a time, the member closest to its nearest neighbour (of the closest pair,
          the one whose second neighbour is nearer; the per-objective extremes are kept) and a
-         leader is the sparser of two random members (larger nearest-neighbour distance).  DTLZ2:
-         HV 0.549 -> 0.673, the spread of the front (projected on the sphere) becomes better than
-         NSGA-II's (nearest-neighbour distance CV 0.16 against 0.75).  ``"grid"`` restores
-         Coello's rules; ``"auto"`` uses the grid up to two objectives.
-      2. Leader perturbation (``leader_mutation=0.9``, ``leader_mutation_ramp=True``): at
-         generation t a share 0.9 t / t_max of the particles not mutated by eq. 25 is placed at a
-         polynomial mutation (Deb's, index 20, each variable with probability 1/n) of its own
-         leader instead of flying.  Reason: the swarm with the paper's coefficients does not
-         contract (c1 + c2 = 4.2-4.8 is outside PSO's stable region for every w; the median
-         velocity stays at 1.0 box-widths on DTLZ2 for the whole run), so it explores well but
-         never refines an interior optimum: on DTLZ2 the archive's median distance to the front
-         is 2e-2 against NSGA-II's 5e-3, on WFG4 3.5e-2 against 6e-3.  Clerc's constriction
-         (``constriction=True``) fixes the refinement (WFG4 0.342 -> 0.366, WFG9 0.345 -> 0.393)
-         but destroys exploration on the multimodal problems (ZDT4 0.861 -> 0.000, DTLZ1 0.84 ->
-         0.10, DTLZ3 0.27 -> 0.00); annealing it in (``"anneal"``) still loses DTLZ1 (0.40).  The
-         ramped leader perturbation keeps the unconstricted flight early and refines around the
-         archive late: DTLZ2 0.549 -> 0.717, WFG2 0.672 -> 0.732, DTLZ1 0.84 -> 0.91, ZDT4 0.85
-         (3 seeds each; over 10 seeds paper -> default: DTLZ1 0.956 -> 1.082, DTLZ2 0.562 ->
-         0.720, DTLZ4 0.591 -> 0.724, WFG4 0.345 -> 0.384, ZDT4 0.852 -> 0.843, DTLZ3 0.142 -> 0).
-         It does not reach NSGA-II everywhere: WFG2, WFG3, WFG4, WFG7, WFG8 and ZDT4 remain
-         losses of 0.01-0.03 in HV beyond the seed noise (README, suite table).  Leader perturbation acts only with two or more objectives (with one
-         objective there is a single leader, and it would collapse the swarm on it).
-      Not adopted, measured: polynomial mutation of the flying particles with a floor on eq. 25's
+         leader is the sparser of two random members (larger nearest-neighbour distance); the
+         per-objective minimum members count as infinitely sparse (``extreme_leaders``, as
+         NSGA-II's crowding distance treats the ends of a front).  DTLZ2: HV 0.549 -> 0.673.
+         ``"grid"`` restores Coello's rules; ``"auto"`` uses the grid up to two objectives.
+      2. Leader moves (``leader_mutation=0.9``, ``leader_move="sbx"``): at generation t a share
+         q = 0.9 min(1, t / T) of the particles not mutated by eq. 25, T = max(t_max / 4,
+         min(10, t_max)) (``leader_ramp_end``, ``leader_ramp_min``), is not flown but placed at a
+         child of its leader and a second leader (same tournament; ``leader_partner="archive"``):
+         SBX (index ``sbx_eta`` = 30, each variable with probability 1/2), then polynomial mutation
+         (index 20, each variable with probability 1/n and possibly none, as NSGA-II's PM;
+         ``leader_pm_force=False``); its velocity is reset to 0 (``leader_velocity="zero"``).
+         Why, measured: with the paper's coefficients the swarm does not contract (c1 + c2 =
+         4.2-4.8 is outside PSO's stable region for every w; on WFG4 the median velocity, the norm
+         over the 24 variables in box widths, stays at 0.9-1.4 for the whole run) and after the first fifth of the run flying
+         particles no longer enter the archive (WFG4, seed 0, old default: 1 of 2,760 flights in
+         the second fifth, 0 of 1,881 and 0 of 1,073 later; the leader perturbations supplied all
+         446-538 archive entries per fifth).  The archive then sits far from the front (WFG4:
+         median distance 0.017 against NSGA-II's 0.006, normalised, evenly along the front).
+         Each part, measured in this order (3-6 seeds; ZDT4 / WFG4 / WFG8 unless said):
+         the old default (10 seeds) 0.843 / 0.384 / 0.298;  SBX with the particle's pbest as the
+         partner 0.746 / 0.379 / 0.303 (pbests of an uncontracted swarm are poor), with a second
+         leader 0.860 / 0.389 / 0.307 (WFG3 0.665 -> 0.684, WFG7 0.393 -> 0.411);  the share ramped
+         over a quarter of the run instead of the whole run 0.828 / 0.399 / 0.314;  extremes win
+         the tournaments 0.838 / 0.399 / 0.316 (6 seeds; ZDT4 seed 2: 0.793 -> 0.866, the front's
+         f1 range at the end 0-0.74 -> 0-0.98: without it the archive reaches ZDT4's global basin
+         with all members at f1 < 0.3 and spreads along the front too slowly);  PM no longer
+         forced on every child 0.868 / 0.405 / 0.318 (the forced variable perturbed every child by
+         ~5 % of the box);  SBX index 30 instead of 20 0.870 / 0.407 / 0.316;  velocity reset
+         0.872 / 0.410 / 0.315.  The floor of 10 generations on T: a 10-generation run (the
+         suspension check, pop 20) reached the full share by generation 3 and its front's HV fell
+         from 0.5853 to 0.5823 (20 seeds); with the floor 0.5850.
+      3. Clerc's constriction eased in (``constriction="anneal"``, ``anneal_power=0.1``):
+         chi_eff = 1 - (t / t_max)^0.1 (1 - chi), 0.63 of the full effect at 1 % of the run, 0.79
+         at 10 %.  10 seeds: WFG4 0.408 -> 0.412, WFG8 0.315 -> 0.316 (from losses to NSGA-II to
+         ties), DTLZ3 0.71 (0.72 without it, 5 seeds).  The full factor (``constriction=True``)
+         reaches DTLZ3's front on only 2 of 6 seeds (median 0.04), and on the paper's swarm it
+         destroys the exploration of ZDT4 (0.861 -> 0.000) and DTLZ1 (0.84 -> 0.10).
+      Result (one run of the suite, 10 seeds, README): against NSGA-II 14 wins and 5 ties (ZDT4,
+      DTLZ1, WFG4, WFG8, WFG9; noise = the larger 95 % seed-bootstrap half-width of the two
+      medians), no loss; the previous default lost ZDT4, WFG2-4, WFG7 and WFG8 by 0.011-0.029.
+      ZDT4 0.869, DTLZ2 0.737, DTLZ3 0.707 (NSGA-II 0.000), WFG4 0.412, WFG8 0.316 (NSGA-II 0.317).
+      Leader moves act only with two or more objectives (with one objective there is a single
+      leader, and it would collapse the swarm on it); the constriction acts on every problem.
+      Flying still matters: with the default, flights supply 5-10 % of the archive entries on
+      ZDT4 and DTLZ3 after the first fifth of the run (under 1 % on WFG4).
+      Not adopted, measured: a differential-evolution leader move (``leader_move="de"``, WFG4
+      0.371), a constant share of 0.5 instead of the ramp (DTLZ1 0.74), the ramp over the whole run
+      (10 seeds: WFG4 0.408, a loss to NSGA-II), PM index 30 (WFG4 0.405); before the leader
+      recombination: polynomial mutation of the flying particles with a floor on eq. 25's
       probability (SMPSO style; DTLZ2 0.528-0.689, ZDT4 0.75), a mutation floor on the paper's
       range operator, per-dimension random factors (ZDT1 0.80, DTLZ1 0), a smaller velocity clamp
       (ZDT4 0), the "inverse" inertia rule and the "opposite" coefficient shift (ZDT4 0-0.18),
@@ -120,15 +147,12 @@ Further design choices (not in the paper, kept explicit; chosen with ``optimise/
     * archive (``optimise.archive.GridArchive``): truncation roulette weight ``n_i ** 3`` and, inside
       the chosen cube, removal of the member closest to its nearest neighbour instead of a random
       one; the per-objective extreme members are never truncated;
-    * no constriction by default (see leader perturbation above).  The paper's coefficients give c1 + c2 ~ 4.2-4.8, outside the
-      stable region of PSO for every w in [0.3, 0.9]: the swarm does not contract, only the velocity
-      clamp bounds it.  Combined with the "paper" inertia rule (high diversity -> high w) this keeps
-      the swarm exploring, which is what finds the ZDT fronts (their optimum lies on the box bound,
-      where clipping puts particles exactly) but limits the final accuracy on interior optima
-      (DTLZ2, Griewank).  ``constriction=True`` scales the velocity by Clerc's factor
-      chi = 2 / |2 - phi - sqrt(phi^2 - 4 phi)|, phi = c1 + c2 > 4 (as SMPSO) and converges
-      precisely on interior optima, at the cost of ZDT3/ZDT4; ``constriction="anneal"`` blends it in
-      over the run, chi_eff = 1 - (t/t_max)^anneal_power (1 - chi).
+    * constriction (see item 3 above).  The paper's coefficients give c1 + c2 ~ 4.2-4.8, outside the
+      stable region of PSO for every w in [0.3, 0.9]: unconstricted (``IMOPSO.paper()``) the swarm
+      does not contract, only the velocity clamp bounds it.  ``constriction=True`` scales the
+      velocity by Clerc's factor chi = 2 / |2 - phi - sqrt(phi^2 - 4 phi)|, phi = c1 + c2 > 4 (as
+      SMPSO); ``constriction="anneal"`` blends it in over the run,
+      chi_eff = 1 - (t/t_max)^anneal_power (1 - chi).
     * The algorithm state is made of NumPy arrays, pymoo Populations and a NumPy Generator, so the
       whole object pickles; pickling after a generation and continuing reproduces the run exactly.
 """
@@ -384,8 +408,14 @@ class IMOPSO(Algorithm):
         mutation_operator: eq. 25's operator, "range" (paper), "polynomial" or "leader";
             mutation_floor: lower bound on eq. 25's probability (0 = paper); mutation_eta_m: index
             of the polynomial mutation.
-        leader_mutation: share of particles placed at a polynomial mutation of their leader
-            (0 = paper); leader_mutation_ramp: scale that share by t / t_max.
+        leader_mutation: share of particles placed by a leader move instead of flying (0 = paper);
+            leader_mutation_ramp: scale that share by t / T, T = max(leader_ramp_end t_max,
+            min(leader_ramp_min, t_max)).
+        leader_move: "sbx" (SBX of the leader and a partner, then PM) or "mutation" (PM of the
+            leader) or "de" (leader + 0.5 (a - b)); leader_partner: "archive" (a second leader) or
+            "pbest"; sbx_eta: SBX index; leader_pm_force: PM changes at least one variable;
+            leader_velocity: a moved particle's velocity, "zero", "keep" or "move" (the displacement).
+        extreme_leaders: the per-objective minimum members win every leader tournament.
         sampling: initial swarm sampling (uniform in the box by default).
     """
 
