@@ -72,6 +72,8 @@ class RoadInputs:
 
 
 def _unique_inputs(tracks: np.ndarray, offsets: np.ndarray) -> tuple[list[tuple[int, float]], np.ndarray]:
+    if tracks.size and np.all(tracks == tracks.flat[0]) and np.all(offsets == offsets.flat[0]):
+        return [(int(tracks.flat[0]), float(offsets.flat[0]))], np.zeros(tracks.shape, dtype=np.int64)   # one input for all
     keys: dict[tuple[int, float], int] = {}
     index = np.empty(tracks.shape, dtype=np.int64)
     for pos in np.ndindex(tracks.shape):

@@ -16,6 +16,7 @@ linearly with its tangent (C1), and the crossing is reported by :func:`gas_limit
 from __future__ import annotations
 
 from dataclasses import dataclass
+from operator import attrgetter
 from typing import Sequence
 
 import numpy as np
@@ -70,13 +71,12 @@ class StrutCoefficients:
         load = np.broadcast_to(np.asarray(static_load, dtype=float), (len(struts),)).copy()
         if not np.all(np.isfinite(load)) or np.any(load <= 0):
             raise ValueError(f"static_load must be positive and finite (N), got {static_load!r}")
-        # one pass over the designs (one row of fields each); identical designs are read once
+        # one pass over the designs (one row of fields each)
         fields = ("piston_area", "rod_area", "rho", "n_orifices", "cs", "orifice_diameter", "cd", "valve_diameter",
                   "gas_height", "polytropic_exponent", "gas_limit_fraction", "end_stops", "compression_travel",
                   "extension_travel", "stop_stiffness")
-        rows: dict[int, tuple] = {}
-        table = np.array([rows.get(id(s)) or rows.setdefault(id(s), tuple(float(getattr(s, f)) for f in fields))
-                          for s in struts]).T
+        row = attrgetter(*fields)
+        table = np.array([row(s) for s in struts], dtype=float).T
         (a1, a2, rho, n, cs, d_orifice, cd, d_valve, gas_height, r, frac, stops, travel_comp, travel_ext,
          stop_stiffness) = table
         stops = stops != 0.0
