@@ -157,3 +157,43 @@ def test_cli_without_numba_says_so_in_one_line_and_gives_the_numpy_numbers(tmp_p
     assert len(lines) == 1 and "warning: the native engine is not available" in lines[0] and "Traceback" not in proc.stderr
     ref = subprocess.run([sys.executable, "-m", "hps_mujoco.cli", *args, "--engine", "numpy"], capture_output=True, text=True)
     assert json.loads(proc.stdout) == json.loads(ref.stdout)
+
+
+# --- the recorder in the passive stage, headless batches, pooled data (this session's engine changes)
+
+@pytest.mark.parametrize("engine", ["native", "numpy"])
+@pytest.mark.parametrize("integrator", ["euler", "implicitfast"])
+def test_recorded_acceleration_is_the_one_the_step_integrates(engine, integrator):
+    """Both recorders read the accelerations of step k at a later passive stage. If they were off by
+    a step this fails: Euler (and implicitfast, which equals it with no damping) advances
+    v_{k+1} = v_k + dt a_k with the very a_k of t_k, so the recorded rows satisfy it to rounding."""
+    dt = 1e-3
+    s = RolloutSettings(duration=0.6, settle=0.0, dt=dt, integrator=integrator)
+    res = simulate_batch([NOMINAL, OPTIMUM], BumpRoad(height=0.05, start_time=0.1), QuarterVehicleParams(), s,
+                         traces=True, engine=engine, threads=1)
+    v, a = res.traces.body_velocity[..., 0], res.traces.body_acceleration[..., 0]
+    assert np.abs(a).max() > 1.0                                   # the bump excites the body
+    err = np.abs(v[1:] - (v[:-1] + dt * a[:-1])).max()
+    shifted = np.abs(v[2:] - (v[1:-1] + dt * a[:-2])).max()       # what a one-step lag would give
+    assert err <= 1e-12 and shifted > 1e3 * max(err, 1e-15), (err, shifted)
+
+
+def test_batches_are_headless_with_the_same_masses_and_no_sensor():
+    from hps_mujoco.batch import build_batch
+    for vehicle in (QuarterVehicleParams(), TruckParams(), VEHICLES["four_corner"]):
+        lean, _ = build_batch([vehicle] * 2, 1e-3, "euler")
+        full, _ = build_batch([vehicle] * 2, 1e-3, "euler", headless=False)
+        assert lean.nsensor == 0 and full.ngeom > 0
+        assert all(lean.geom_bodyid[g] == 0 for g in range(lean.ngeom))          # only scene geoms remain
+        for f in ("body_mass", "body_ipos", "body_iquat", "body_inertia", "dof_M0", "tendon_lengthspring"):
+            assert np.array_equal(getattr(lean, f), getattr(full, f)), f
+
+
+def test_pooled_data_gives_the_same_numbers_as_a_new_one():
+    s = RolloutSettings(duration=0.5, settle=0.1, dt=1e-3, integrator="rk4")
+    road = BumpRoad(height=0.08, start_time=0.1)
+    first = simulate_batch([NOMINAL, OPTIMUM], road, QuarterVehicleParams(), s, engine="native")
+    simulate_batch([STIFF] * 3, road, QuarterVehicleParams(), s, engine="native")      # another batch in between
+    again = simulate_batch([NOMINAL, OPTIMUM], road, QuarterVehicleParams(), s, engine="native")
+    for k, v in first.metrics.items():
+        assert np.array_equal(v, again.metrics[k], equal_nan=True), k
