@@ -138,6 +138,25 @@ def strut_force(L, Ld, sc, b, iso):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _sum2_lo_hi(acc, q, v):
+    """Accumulate v into the sum of squares acc[q], the minimum acc[q + 1], the maximum acc[q + 2]."""
+    acc[q] += v * v
+    if v < acc[q + 1]:
+        acc[q + 1] = v
+    if v > acc[q + 2]:
+        acc[q + 2] = v
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _section(wz, z, x, b0, b1, b2, a1, a2):
+    """One direct form II transposed second-order section (as scipy's sosfilt), state wz[z], wz[z + 1]."""
+    z0, z1 = wz[z], wz[z + 1]
+    y = b0 * x + z0
+    wz[z], wz[z + 1] = b1 * x - a1 * y + z1, b2 * x - a2 * y
+    return y
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _scatter(qfrc, dof, coef, i, w, f):
     """qfrc[dof] += coef f over the ``w`` wrap terms of element ``i`` (zero terms are padding)."""
     if w == 1:
@@ -195,11 +214,7 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
                     if not np.isfinite(av):
                         ev[c * NE + 1] = 1
                     if wa:
-                        acc[ca] += av * av
-                        if av < acc[ca + 1]:
-                            acc[ca + 1] = av
-                        if av > acc[ca + 2]:
-                            acc[ca + 2] = av
+                        _sum2_lo_hi(acc, ca, av)
                     if tra:
                         tr[basea + c * 3 + 2] = av
                 else:
@@ -210,40 +225,18 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
                         if not np.isfinite(av):
                             ev[c * NE + 1] = 1
                         if wa:
-                            q = ca + 4 * r
-                            acc[q] += av * av
-                            if av < acc[q + 1]:
-                                acc[q + 1] = av
-                            if av > acc[q + 2]:
-                                acc[q + 2] = av
+                            _sum2_lo_hi(acc, ca + 4 * r, av)
                         if tra:
                             tr[basea + (c * D + r) * 3 + 2] = av
                 o = ca + 4 * D
                 if wa:
-                    acc[o] += seat * seat
-                    if seat < acc[o + 1]:
-                        acc[o + 1] = seat
-                    if seat > acc[o + 2]:
-                        acc[o + 2] = seat
+                    _sum2_lo_hi(acc, o, seat)
                 if wk:      # ISO 2631-1 Wk: four direct form II transposed sections (as scipy's sosfilt)
                     zb = c * 8
-                    x = seat
-                    z0, z1 = wz[zb], wz[zb + 1]
-                    y = b00 * x + z0
-                    wz[zb], wz[zb + 1] = b01 * x - a01 * y + z1, b02 * x - a02 * y
-                    x = y
-                    z0, z1 = wz[zb + 2], wz[zb + 3]
-                    y = b10 * x + z0
-                    wz[zb + 2], wz[zb + 3] = b11 * x - a11 * y + z1, b12 * x - a12 * y
-                    x = y
-                    z0, z1 = wz[zb + 4], wz[zb + 5]
-                    y = b20 * x + z0
-                    wz[zb + 4], wz[zb + 5] = b21 * x - a21 * y + z1, b22 * x - a22 * y
-                    x = y
-                    z0, z1 = wz[zb + 6], wz[zb + 7]
-                    y = b30 * x + z0
-                    wz[zb + 6], wz[zb + 7] = b31 * x - a31 * y + z1, b32 * x - a32 * y
-                    x = y
+                    x = _section(wz, zb, seat, b00, b01, b02, a01, a02)
+                    x = _section(wz, zb + 2, x, b10, b11, b12, a11, a12)
+                    x = _section(wz, zb + 4, x, b20, b21, b22, a21, a22)
+                    x = _section(wz, zb + 6, x, b30, b31, b32, a31, a32)
                     if wa:
                         x2 = x * x
                         acc[o + 3] += x2
@@ -286,11 +279,7 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
                 if srs > acc[q + 4]:
                     acc[q + 4] = srs
                 if ws:
-                    acc[q] += srs * srs
-                    if srs < acc[q + 1]:
-                        acc[q + 1] = srs
-                    if srs > acc[q + 2]:
-                        acc[q + 2] = srs
+                    _sum2_lo_hi(acc, q, srs)
                 # events: only near a limit, or while a flag is up (most steps skip all of it)
                 if x > nearhi or x < nearlo or ev[p + 6] != 0:
                     beyond = x > sc[b + SC_TCOMP] or x < -sc[b + SC_TEXT]
@@ -340,11 +329,7 @@ def _pass(ip, fp, ka, ks, step, forces, tau):
                         ev[p + 1] += 1
                     ev[p] = 1 if air else 0
                 if ws:
-                    acc[q] += dtl * dtl
-                    if dtl < acc[q + 1]:
-                        acc[q + 1] = dtl
-                    if dtl > acc[q + 2]:
-                        acc[q + 2] = dtl
+                    _sum2_lo_hi(acc, q, dtl)
                     ad = abs(dtl)          # the largest |dynamic load|; divided by the static load at the end
                     if ad > acc[q + 3]:
                         acc[q + 3] = ad
