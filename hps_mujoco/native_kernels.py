@@ -174,7 +174,7 @@ def _scatter(qfrc, dof, coef, i, w, f):
                 qfrc[dof[q]] += c * f
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _pass(ip, fp, ka, ks, step, forces, tau):
     """One pass: the acceleration part of sample ``ka`` (if >= 0), the state part of sample ``ks``
     (if >= 0), and (if ``forces``) the strut forces and the road inputs at t = step dt + tau.
