@@ -21,7 +21,7 @@ COPY_SPACING_M = 3.0  # lateral spacing of the copies in a batch, m (visual only
 
 # Pipeline stages a batch does not use (no contacts, constraints, actuators or joint damping).
 # Skipping them halves the cost of mj_step for a batch (measured: 40 -> 20 us for 50 copies with
-# Euler). The only sensor is the recorder (a user sensor at the acceleration stage).
+# Euler). A batch has no sensors: both engines record in their passive callbacks.
 _D = mujoco.mjtDisableBit
 PLATE_DISABLE = (_D.mjDSBL_CONSTRAINT | _D.mjDSBL_CONTACT | _D.mjDSBL_EULERDAMP | _D.mjDSBL_ACTUATION
                  | _D.mjDSBL_REFSAFE | _D.mjDSBL_FILTERPARENT | _D.mjDSBL_MIDPHASE)
