@@ -61,6 +61,12 @@ def sobol_figure(indices: Mapping[str, Mapping[str, Sequence[float]] | None], fa
     return _save(fig, path)
 
 
+def _panels(metrics: Sequence[str], scenarios: Sequence[str], designs: Sequence[str]) -> tuple:
+    """One panel per metric: (figure, axes (1, len(metrics)), scenario positions (S,), bar width)."""
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8), squeeze=False)
+    return fig, axes, np.arange(len(scenarios)), 0.8 / max(1, len(designs))
+
+
 def scenario_metrics_figure(per_scenario: Mapping[str, Mapping[str, Mapping[str, float | None]]],
                             metrics: Sequence[str], scenarios: Sequence[str], path: str | Path,
                             limits: Mapping[str, float] | None = None,
@@ -69,9 +75,7 @@ def scenario_metrics_figure(per_scenario: Mapping[str, Mapping[str, Mapping[str,
     [scenario][metric]``) a bar; a missing value (not simulated / unstable) is marked with an x.
     ``limits`` draws a dashed line (e.g. x_max for the rattle)."""
     designs = list(per_scenario)
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8), squeeze=False)
-    x = np.arange(len(scenarios))
-    w = 0.8 / max(1, len(designs))
+    fig, axes, x, w = _panels(metrics, scenarios, designs)
     for ax, m in zip(axes[0], metrics):
         unit, scale = unit_of(m)
         for j, d in enumerate(designs):
@@ -99,9 +103,7 @@ def distributions_figure(samples: Mapping[str, Mapping[str, Mapping[str, np.ndar
     [metric]`` (n,) arrays, NaN ignored); the number of valid samples is not shown but NaN-only
     boxes are left empty."""
     designs = list(samples)
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.8), squeeze=False)
-    x = np.arange(len(scenarios))
-    w = 0.8 / max(1, len(designs))
+    fig, axes, x, w = _panels(metrics, scenarios, designs)
     for ax, m in zip(axes[0], metrics):
         unit, scale = unit_of(m)
         for j, d in enumerate(designs):
