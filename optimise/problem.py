@@ -110,16 +110,18 @@ class StudySettings:
 EVAL_KEYS = ("rms_sma", "rms_dtl", "rms_srs", "pkpk_sma", "pkpk_dtl", "pkpk_srs", "peak_abs_srs")
 
 
-def evaluate_designs(designs_mm: np.ndarray, settings: StudySettings) -> dict[str, np.ndarray]:
-    """Simulate designs (k, 3) mm in one batch; returns metrics (k,) arrays plus ``stable``,
-    ``end_stop_hits``, ``gas_limit_hits``. Top-level so that it pickles to worker processes."""
+def evaluate_designs(designs_mm: np.ndarray, settings: StudySettings, threads: int = 1) -> dict[str, np.ndarray]:
+    """Simulate designs (k, 3) mm in one batch (split over ``threads`` native-engine threads);
+    returns metrics (k,) arrays plus ``stable``, ``end_stop_hits``, ``gas_limit_hits``. Top-level so
+    that it pickles to worker processes."""
     from hps_mujoco.designs import struts_from_designs
     from hps_mujoco.rollout import simulate_batch
 
     designs_mm = np.atleast_2d(np.asarray(designs_mm, dtype=float))
     struts = struts_from_designs(designs_mm, base=settings.base_strut())
     try:
-        res = simulate_batch(struts, settings.road_model(), settings.vehicle(), settings.rollout_settings())
+        res = simulate_batch(struts, settings.road_model(), settings.vehicle(), settings.rollout_settings(),
+                             threads=threads)
     except RuntimeError:
         # MuJoCo reset the whole batch after a non-finite state (the force bounds should prevent
         # it): every candidate of this shard is reported unstable rather than crashing the run
@@ -136,13 +138,14 @@ def evaluate_designs(designs_mm: np.ndarray, settings: StudySettings) -> dict[st
 
 
 def evaluate_parallel(designs_mm: np.ndarray, settings: StudySettings, executor: Executor | None = None,
-                      n_shards: int = 1, timeout: float | None = None) -> dict[str, np.ndarray]:
-    """:func:`evaluate_designs` split into ``n_shards`` contiguous shards over ``executor``;
-    ``timeout`` s bounds the wait for all shards (concurrent.futures.TimeoutError)."""
+                      n_shards: int = 1, timeout: float | None = None, threads: int = 1) -> dict[str, np.ndarray]:
+    """:func:`evaluate_designs` split into ``n_shards`` contiguous shards over ``executor`` (or, with
+    none, in this process over ``threads`` threads); ``timeout`` s bounds the wait for all shards
+    (concurrent.futures.TimeoutError)."""
     X = np.atleast_2d(np.asarray(designs_mm, dtype=float))
     n_shards = max(1, min(int(n_shards), len(X)))
     if executor is None or n_shards == 1:
-        return evaluate_designs(X, settings)
+        return evaluate_designs(X, settings, threads)
     shards = np.array_split(X, n_shards)
     parts = list(executor.map(evaluate_designs, shards, [settings] * n_shards, timeout=timeout))
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
@@ -178,25 +181,29 @@ class SuspensionProblem(Problem):
     """pymoo problem: 3 variables (mm), 2 objectives, 2 inequality constraints (see module doc).
 
     executor: any concurrent.futures.Executor (None = in-process); n_shards: shards per evaluation
-    (default: one per worker). ``n_evals`` counts simulated designs. The executor is not pickled
+    (default: one per worker); threads: native-engine threads of an in-process evaluation. ``n_evals`` counts simulated designs. The executor is not pickled
     (so an algorithm holding this problem can be checkpointed); reattach with ``attach_executor``.
     """
 
     def __init__(self, settings: StudySettings = StudySettings(), executor: Executor | None = None,
-                 n_shards: int = 1, timeout: float | None = None) -> None:
+                 n_shards: int = 1, timeout: float | None = None, threads: int = 1) -> None:
         lo, hi = settings.bounds_mm
         super().__init__(n_var=3, n_obj=2, n_ieq_constr=2, xl=lo, xu=hi, vtype=float)
         self.settings = settings
         self.executor = executor
         self.n_shards = n_shards
         self.timeout = timeout
+        self.threads = threads
         self.n_evals = 0
 
-    def attach_executor(self, executor: Executor | None, n_shards: int = 1, timeout: float | None = None) -> None:
-        """Use ``executor`` with ``n_shards`` shards; ``timeout`` s bounds each evaluation's wait."""
+    def attach_executor(self, executor: Executor | None, n_shards: int = 1, timeout: float | None = None,
+                        threads: int = 1) -> None:
+        """Use ``executor`` with ``n_shards`` shards (or ``threads`` in-process threads); ``timeout`` s
+        bounds each evaluation's wait."""
         self.executor = executor
         self.n_shards = n_shards
         self.timeout = timeout
+        self.threads = threads
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
@@ -204,7 +211,8 @@ class SuspensionProblem(Problem):
         return state
 
     def _evaluate(self, x: np.ndarray, out: dict, *args, **kwargs) -> None:
-        ev = evaluate_parallel(x, self.settings, self.executor, self.n_shards, getattr(self, "timeout", None))
+        ev = evaluate_parallel(x, self.settings, self.executor, self.n_shards, getattr(self, "timeout", None),
+                               getattr(self, "threads", 1))
         F, G, reason = objectives_and_constraints(ev, self.settings.x_max)
         self.n_evals += len(x)
         out["F"] = F

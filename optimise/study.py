@@ -184,7 +184,10 @@ def make_pool(workers: int) -> ProcessPoolExecutor:
 
 
 def _connect(workers: int, scheduler: str | None, stack: ExitStack,
-             timeout_s: float = 10.0) -> tuple[Executor | None, int]:
+             timeout_s: float = 10.0) -> tuple[Executor | None, int, int]:
+    """(executor, shards, threads) for ``workers``: a dask cluster's executor when ``scheduler`` is
+    given; else, with the native engine, threads in this process (``mujoco.rollout`` releases the
+    GIL, so no worker start, no pickling and one copy of the models); else a process pool."""
     if scheduler:
         try:
             from distributed import Client
@@ -192,11 +195,14 @@ def _connect(workers: int, scheduler: str | None, stack: ExitStack,
         except Exception as e:  # noqa: BLE001 - any failure to connect is a usage error here
             raise ParameterError(f"cannot reach the dask scheduler at {scheduler!r}: {type(e).__name__}: {e}") from None
         n = max(1, sum(client.nthreads().values()))
-        return client.get_executor(), n
+        return client.get_executor(), n, 1
     workers = effective_workers(workers)
     if workers == 1:
-        return None, 1
-    return stack.enter_context(make_pool(workers)), workers
+        return None, 1, 1
+    from hps_mujoco.native import available
+    if available()[0]:
+        return None, 1, workers
+    return stack.enter_context(make_pool(workers)), workers, 1
 
 
 def _holder(path: Path) -> str:
@@ -313,7 +319,8 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
               task_timeout_s: float | None = None) -> dict:
     """Run (or resume) a study, writing the outputs listed in the module docstring to ``out_dir``.
 
-    workers: process-pool size (1 = in-process; at most the CPU cores); scheduler: a dask
+    workers: parallel workers, at most the CPU cores (1 = serial; more: threads of the native engine
+    in this process, or a process pool where the native engine is unavailable); scheduler: a dask
     scheduler address instead; executor: use this Executor instead of either; progress(gen, gens,
     log_row) after every generation; connect_timeout_s: how long to try reaching the scheduler;
     task_timeout_s: how long to wait for one dask evaluation (default :func:`task_timeout`).
@@ -330,9 +337,9 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
     log: list[dict] = []
     with ExitStack() as stack:
         if executor is not None:
-            ex, n_shards = executor, max(1, workers)
+            ex, n_shards, threads = executor, max(1, workers), 1
         else:
-            ex, n_shards = _connect(workers, scheduler, stack, connect_timeout_s)
+            ex, n_shards, threads = _connect(workers, scheduler, stack, connect_timeout_s)
         stack.enter_context(lock_out_dir(out))              # the folder is created here, not before
         clean_stale_temps(out)
         ck = _check_checkpoint(config, out, ck_path, resume)
@@ -343,9 +350,9 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
             if resume:
                 algorithm, log, F_init = ck["algorithm"], ck["log"], ck["initial_objectives"]
                 history = ck["history"]
-                algorithm.problem.attach_executor(ex, n_shards, timeout)
+                algorithm.problem.attach_executor(ex, n_shards, timeout, threads)
             else:
-                problem = SuspensionProblem(config.search, executor=ex, n_shards=n_shards, timeout=timeout)
+                problem = SuspensionProblem(config.search, executor=ex, n_shards=n_shards, timeout=timeout, threads=threads)
                 init = evaluate_parallel(np.array([config.search.initial_design_mm]), config.search)
                 F_init, _, _ = objectives_and_constraints(init, config.search.x_max)
                 F_init = F_init[0]
@@ -378,7 +385,7 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
                     progress(len(log), config.gens, row)
             t_search = time.perf_counter() - t_start
             X, F, G = _feasible_front(algorithm)
-            files, summary = _final_outputs(out, config, X, F, G, log, F_init, ex, n_shards, timeout)
+            files, summary = _final_outputs(out, config, X, F, G, log, F_init, ex, n_shards, timeout, threads)
         except (ParameterError, RunError):
             raise
         except Exception as e:  # noqa: BLE001 - executor failures become one line; the rest propagates
@@ -432,13 +439,13 @@ def _deliver(out: Path, files: dict) -> None:
 
 def _final_outputs(out: Path, config: StudyConfig, X: np.ndarray, F: np.ndarray, G: np.ndarray, log: list[dict],
                    F_init: np.ndarray, ex: Executor | None, n_shards: int,
-                   timeout: float | None = None) -> tuple[dict, dict]:
+                   timeout: float | None = None, threads: int = 1) -> tuple[dict, dict]:
     """The final-fidelity evaluation and the contents of the output files (name -> (kind, content));
     nothing is written here."""
     final = config.final
     designs = np.vstack([np.asarray(config.search.initial_design_mm)[None, :], X]) if len(X) else \
         np.asarray([config.search.initial_design_mm])
-    ev = evaluate_parallel(designs, final, ex, n_shards, timeout)
+    ev = evaluate_parallel(designs, final, ex, n_shards, timeout, threads)
     Ff, Gf, reason = objectives_and_constraints(ev, final.x_max)
 
     def metrics(i: int) -> dict:

@@ -110,10 +110,14 @@ def test_killed_and_resumed_run_ends_with_the_same_front(tmp_path, algorithm):
     assert (tmp_path / "part" / "log.csv").read_bytes() == (tmp_path / "full" / "log.csv").read_bytes()
 
 
-def test_same_seed_same_front_with_process_pool(tmp_path):
+def test_same_seed_same_front_with_threads_and_process_pool(tmp_path):
+    from optimise.study import make_pool
     run_study(config(seed=7), tmp_path / "a", workers=1)
-    run_study(config(seed=7), tmp_path / "b", workers=2)
-    assert (tmp_path / "a" / "front.csv").read_bytes() == (tmp_path / "b" / "front.csv").read_bytes()
+    run_study(config(seed=7), tmp_path / "b", workers=2)        # native-engine threads in this process
+    with make_pool(2) as pool:
+        run_study(config(seed=7), tmp_path / "c", workers=2, executor=pool)
+    for other in "bc":
+        assert (tmp_path / "a" / "front.csv").read_bytes() == (tmp_path / other / "front.csv").read_bytes()
 
 
 def test_dask_local_cluster_via_scheduler_address(tmp_path):

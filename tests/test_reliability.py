@@ -520,13 +520,13 @@ def test_lost_worker_stops_the_run_with_the_checkpoint_intact(tmp_path, monkeypa
     import optimise.study as study
     from hps_mujoco.output import RunError
     lost = _LostCluster(ok=2)
-    monkeypatch.setattr(study, "_connect", lambda workers, scheduler, stack, timeout_s=10.0: (lost, 2))
+    monkeypatch.setattr(study, "_connect", lambda workers, scheduler, stack, timeout_s=10.0: (lost, 2, 1))
     out = tmp_path / "o"
     with pytest.raises(RunError, match=r"returned no result within 7 s .*after generation 2.*intact"):
         study.run_study(_tiny_config(gens=4), out, scheduler="tcp://lost:8786", task_timeout_s=7)
     ck = study.load_checkpoint(out / "checkpoint.pkl")
     assert len(ck["log"]) == 2
-    monkeypatch.setattr(study, "_connect", lambda workers, scheduler, stack, timeout_s=10.0: (None, 1))
+    monkeypatch.setattr(study, "_connect", lambda workers, scheduler, stack, timeout_s=10.0: (None, 1, 1))
     study.run_study(_tiny_config(gens=4), out, resume=True)
     assert len((out / "log.csv").read_text().splitlines()) == 5
 

@@ -29,8 +29,8 @@ def add_arguments(opt: argparse.ArgumentParser) -> None:
     opt.add_argument("--road-seed", type=_seed("--road-seed"), default=0,
                      help="road realisation seed, shared by all candidates, 0 to 2^32 - 1 (0)")
     opt.add_argument("--workers", type=_integer("--workers", 1), default=None,
-                     help="worker processes (default and most: the CPU cores available)")
-    opt.add_argument("--scheduler", default=None, help="dask scheduler ADDRESS (tcp://host:port) instead of local processes")
+                     help="parallel workers: native-engine threads in this process, or worker processes where the native engine is unavailable (default and most: the CPU cores available)")
+    opt.add_argument("--scheduler", default=None, help="dask scheduler ADDRESS (tcp://host:port) instead of local workers")
     opt.add_argument("--task-timeout", type=_finite("--task-timeout", 0.0, unit="s"), default=None,
                      help="with --scheduler: stop the run (checkpoint kept) if one evaluation returns nothing for this long, s (default 600 s plus 10 us per candidate-step of a shard)")
     opt.add_argument("--out", type=Path, required=True, help="output folder (front.csv, front.json, selected.json, log.csv)")
