@@ -39,15 +39,24 @@ llvm.add_symbol("hps_native_registry", REGISTRY.ctypes.data)
  I_TENLEN, I_TENVEL, I_QFRC, I_QACC, I_QPOS, I_QVEL,
  I_STEN, I_TTEN, I_SW, I_SDOF, I_SCOEF, I_TW, I_TDOF, I_TCOEF,
  I_SC, I_TP, I_RIDX, I_RZ, I_RRATE, I_BDOF, I_BQPOS, I_SEATC,
- I_ACCF, I_ACCI, I_WKS, I_WKSOS, I_WKZ, I_TRACE, I_TCAP, I_TCOLS, I_STOPS_AT_TRAVEL,
- I_CQPOS, I_NQC, I_PEND, I_ISO, I_SACC, I_SEV, I_TACC, I_TEV, I_SIZE) = range(50)
+ I_BA, I_SA, I_STA, I_TA, I_CB, I_SE, I_TE, I_COUNT, I_SEAT, I_NEED,
+ I_WKS, I_WKSOS, I_WKZ, I_TRACE, I_TCAP, I_TCOLS, I_STOPS_AT_TRAVEL,
+ I_CQPOS, I_NQC, I_PEND, I_ISO, I_SIZE) = range(54)
 # float64 plan
 F_DT, F_SIZE = 0, 4
-# strut coefficient columns (table (n K, NSC))
+# strut coefficient rows (table (NSC, n K), one row per coefficient, struts contiguous)
 (SC_KAVG, SC_KHALF, SC_LGAS, SC_LOFF, SC_LOADV, SC_V0A2, SC_R, SC_LOAD, SC_KGAS, SC_LLO, SC_LHI, SC_KSTOP,
  SC_REST, SC_TCOMP, SC_TEXT, SC_XCOMP, SC_XEXT, SC_XGAS, SC_NEARHI, SC_NEARLO, NSC) = range(21)
-# tire parameter columns (table (n M, NTP))
+# tire parameter rows (table (NTP, n M))
 TP_K, TP_L0, TP_UNI, TP_STATIC, NTP = range(5)
+# accumulator rows: body (D, NBA, n), seat (NSA, n), struts (NSTA, n K), tires (NTA, n M)
+BA_SUM2, BA_LO, BA_HI, BA_POS2, NBA = range(5)
+SA_SUM2, SA_LO, SA_HI, SA_WK2, SA_WK4, SA_WKPEAK, NSA = range(7)
+STA_SUM2, STA_LO, STA_HI, STA_MAXC, STA_MAXE, NSTA = range(6)
+TA_SUM2, TA_LO, TA_HI, TA_MAXABS, NTA = range(5)
+# event rows (int64): struts (NSE, n K), tires (NTE, n M); copies: one unstable-in-chunk flag each
+(SE_BAD, SE_BEYOND, SE_STROKE, SE_INSTOP, SE_STOPS, SE_INGAS, SE_GAS, SE_ANY, NSE) = range(9)
+TE_AIR, TE_LIFTS, TE_NOCONTACT, NTE = range(4)
 FORCE_CLIP_N = 1e8
 
 
@@ -83,7 +92,60 @@ def _i64(typingctx, addr):
     return sig, codegen
 
 
-@njit(cache=True, nogil=True)
+# Scoped no-alias loads and stores. The recorder's loops over struts and tires read and write
+# several tables through raw pointers; LLVM's vectoriser cannot bound their accesses, so by itself it
+# keeps those loops scalar. These loads and stores carry LLVM scoped-noalias metadata (what C's
+# ``restrict`` becomes): each table, and each row of a table a loop writes, has its own scope
+# (``S_*``); the tables are separate arrays (or disjoint parts of one) and rows do not overlap, so
+# the promise holds. numba has no public option for it
+# (its ``noalias`` proposal, numba PR 9108, was not merged), hence the intrinsics.
+(S_G, S_SEAT, S_SF, S_SC, S_TP, S_NEED, S_CB, S_BA0, S_BA1, S_BA2, S_STA0, S_STA1, S_STA2, S_STAC, S_STAE,
+ S_SEBAD, S_SEANY, S_TA0, S_TA1, S_TA2, S_TAMAX, S_TEAIR, S_TELIFT, S_TENOC, NSCOPE) = range(25)
+
+
+def _tag(mod, instr, k):
+    dom = mod.add_metadata([ir.MetaDataString(mod, "hps.native.tables")])
+    scopes = [mod.add_metadata([ir.MetaDataString(mod, f"hps.native.table{j}"), dom]) for j in range(NSCOPE)]
+    instr.set_metadata("alias.scope", mod.add_metadata([scopes[k]]))
+    instr.set_metadata("noalias", mod.add_metadata([scopes[j] for j in range(NSCOPE) if j != k]))
+
+
+def _load_intrinsic(ty, llty):
+    @intrinsic
+    def load(typingctx, addr, idx, scope):
+        if not isinstance(scope, types.IntegerLiteral):
+            return None
+
+        def codegen(context, builder, signature, args):
+            ptr = builder.inttoptr(args[0], ir.PointerType(llty))
+            v = builder.load(builder.gep(ptr, [args[1]], inbounds=True))
+            _tag(builder.module, v, signature.args[2].literal_value)
+            return v
+        return ty(types.int64, types.int64, scope), codegen
+    return load
+
+
+def _store_intrinsic(ty, llty):
+    @intrinsic
+    def store(typingctx, addr, idx, val, scope):
+        if not isinstance(scope, types.IntegerLiteral):
+            return None
+
+        def codegen(context, builder, signature, args):
+            ptr = builder.inttoptr(args[0], ir.PointerType(llty))
+            val = context.cast(builder, args[2], signature.args[2], ty)
+            _tag(builder.module, builder.store(val, builder.gep(ptr, [args[1]], inbounds=True)),
+                 signature.args[3].literal_value)
+            return context.get_dummy_value()
+        return types.void(types.int64, types.int64, val, scope), codegen
+    return store
+
+
+_ldf, _stf = _load_intrinsic(types.float64, ir.DoubleType()), _store_intrinsic(types.float64, ir.DoubleType())
+_ldi, _sti = _load_intrinsic(types.int64, ir.IntType(64)), _store_intrinsic(types.int64, ir.IntType(64))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _lookup(d):
     reg = carray(_registry(), (MAX_DATA + 1, 4))
     for i in range(reg[MAX_DATA, 0]):
@@ -93,16 +155,17 @@ def _lookup(d):
 
 
 # Arrays are reached as raw pointers (``_f64(address)[i]``): no wraparound or bounds arithmetic per
-# access; every index is computed from the plan's sizes. Per-copy values are loaded into locals
-# before the copy's first store, because the compiler must assume any store may alias any pointer.
+# access; every index is computed from the plan's sizes.
 #
-# Per copy, float accumulators (n, NA), NA = 4 D + 6 + 5 K + 4 M: body role r: sum2 acc, lo acc,
-# hi acc, sum2 pos; seat: sum2, lo, hi; Wk: sum2, sum4, peak; strut j: sum2 srs, lo, hi, max
-# compression, max extension; tire j: sum2 dtl, lo, hi, max |dtl|. Int events (n, NE),
-# NE = 2 + 7 K + 3 M: window count, unstable-in-chunk flag; strut j: beyond-stroke flag, stroke
-# entries, in-stop flag, stop entries, in-gas flag, gas entries, any of the three flags up; tire j:
-# airborne flag, lift-offs, samples without contact. Trace row (TC = 3 n D + 2 n K + 5 n M + n nq):
-# body (pos, vel, acc), struts (compression, rate), tires (patch, patch rate, road, force, dynamic
+# Layout: every table is struct-of-arrays, one row per quantity with the elements (copies, struts
+# or tires) contiguous, so the recorder's loops over elements run on SIMD lanes, each lane doing
+# the scalar operations of one element in the scalar order (the same numbers as one element at a
+# time, bit for bit). Rows: the ``BA_*``, ``SA_*``, ``STA_*``, ``TA_*`` (float accumulators) and
+# ``SE_*``, ``TE_*`` (int64 events) indices above; the window count is one plan slot (every copy
+# has the same). Strut events: unstable-in-chunk flag, beyond-stroke flag, stroke entries, in-stop
+# flag, stop entries, in-gas flag, gas entries, any of the three flags up; tire events: airborne
+# flag, lift-offs, samples without contact. Trace row (TC = 3 n D + 2 n K + 5 n M + n nq): body
+# (pos, vel, acc), struts (compression, rate), tires (patch, patch rate, road, force, dynamic
 # load), each copy's qpos.
 #
 # The recorder runs inside the passive callback (no sensor callback, so MuJoCo does not run its
@@ -113,50 +176,61 @@ def _lookup(d):
 #     computed from that state are still in d->qacc when the passive stage runs next: for RK4 at
 #     the second evaluation of the same step, for Euler and implicitfast at the first evaluation of
 #     step k + 1, or after the last step of a chunk (:func:`flush`, called by the engine).
-# One pass over the copies (:func:`_pass`) does whichever parts are due and the forces.
+# One pass (:func:`_pass`) does whichever parts are due and the forces.
 
 
-@njit(cache=True, nogil=True, inline="always")
-def strut_force(L, Ld, sc, b, iso):
-    """Extension force N of the strut whose coefficient row starts at ``sc[b]``, at length L m and
-    rate Ld m/s (``iso``: the isothermal V0/V form): the operations of
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def strut_force(L, Ld, sc, i, ns, iso):
+    """Extension force N of strut ``i`` (coefficient table at address ``sc``, ``ns`` struts), at
+    length L m and rate Ld m/s (``iso``: the isothermal V0/V form): the operations of
     :meth:`hps_mujoco.strut.StrutForceKernel.from_length` in the same order, then the force clip."""
-    f = Ld * (Ld * sc[b + SC_KHALF] - abs(Ld) * sc[b + SC_KAVG])
-    u = max(L, sc[b + SC_LGAS])
-    t = u + sc[b + SC_LOFF]
+    f = Ld * (Ld * _ldf(sc, SC_KHALF * ns + i, S_SC) - abs(Ld) * _ldf(sc, SC_KAVG * ns + i, S_SC))
+    u = max(L, _ldf(sc, SC_LGAS * ns + i, S_SC))
+    t = u + _ldf(sc, SC_LOFF * ns + i, S_SC)
     if iso:
-        t = sc[b + SC_LOADV] / t
+        t = _ldf(sc, SC_LOADV * ns + i, S_SC) / t
     else:
-        t = (sc[b + SC_V0A2] / t) ** sc[b + SC_R] * sc[b + SC_LOAD]
+        t = (_ldf(sc, SC_V0A2 * ns + i, S_SC) / t) ** _ldf(sc, SC_R * ns + i, S_SC) * _ldf(sc, SC_LOAD * ns + i, S_SC)
     f = f + t
-    f = f + (u - L) * sc[b + SC_KGAS]
-    kstop = sc[b + SC_KSTOP]
-    if kstop > 0.0:
-        t = max(min(L, sc[b + SC_LHI]), sc[b + SC_LLO])
-        f = f + (t - L) * kstop
+    f = f + (u - L) * _ldf(sc, SC_KGAS * ns + i, S_SC)
+    kstop = _ldf(sc, SC_KSTOP * ns + i, S_SC)
+    stop = max(min(L, _ldf(sc, SC_LHI * ns + i, S_SC)), _ldf(sc, SC_LLO * ns + i, S_SC))
+    f = f + (stop - L) * kstop if kstop > 0.0 else f
     return max(min(f, FORCE_CLIP_N), -FORCE_CLIP_N)
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _sum2_lo_hi(acc, q, v):
-    """Accumulate v into the sum of squares acc[q], the minimum acc[q + 1], the maximum acc[q + 2]."""
-    acc[q] += v * v
-    if v < acc[q + 1]:
-        acc[q + 1] = v
-    if v > acc[q + 2]:
-        acc[q + 2] = v
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _stats(a, i, n, v):
+    """Accumulate v into the sum of squares a[i], the minimum a[i + n], the maximum a[i + 2 n] (a
+    select and a store each, as ``if v < lo: lo = v``)."""
+    a[i] += v * v
+    lo = a[i + n]
+    a[i + n] = v if v < lo else lo
+    hi = a[i + 2 * n]
+    a[i + 2 * n] = v if v > hi else hi
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _section(wz, z, x, b0, b1, b2, a1, a2):
-    """One direct form II transposed second-order section (as scipy's sosfilt), state wz[z], wz[z + 1]."""
-    z0, z1 = wz[z], wz[z + 1]
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _stats_nd(a, i, n, v, s0, s1, s2):
+    """:func:`_stats` on the table at address ``a`` through the scoped loads and stores (scopes
+    s0, s1, s2 for its three rows)."""
+    _stf(a, i, _ldf(a, i, s0) + v * v, s0)
+    lo = _ldf(a, i + n, s1)
+    _stf(a, i + n, v if v < lo else lo, s1)
+    hi = _ldf(a, i + 2 * n, s2)
+    _stf(a, i + 2 * n, v if v > hi else hi, s2)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _section(wz, i, n, x, b0, b1, b2, a1, a2):
+    """One direct form II transposed second-order section (as scipy's sosfilt), state wz[i], wz[i + n]."""
+    z0, z1 = wz[i], wz[i + n]
     y = b0 * x + z0
-    wz[z], wz[z + 1] = b1 * x - a1 * y + z1, b2 * x - a2 * y
+    wz[i], wz[i + n] = b1 * x - a1 * y + z1, b2 * x - a2 * y
     return y
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _scatter(qfrc, dof, coef, i, w, f):
     """qfrc[dof] += coef f over the ``w`` wrap terms of element ``i`` (zero terms are padding)."""
     if w == 1:
@@ -174,192 +248,273 @@ def _scatter(qfrc, dof, coef, i, w, f):
                 qfrc[dof[q]] += c * f
 
 
-@njit(cache=True, nogil=True)
-def _pass(ip, fp, ka, ks, step, forces, tau):
-    """One pass: the acceleration part of sample ``ka`` (if >= 0), the state part of sample ``ks``
-    (if >= 0), and (if ``forces``) the strut forces and the road inputs at t = step dt + tau.
-    Flat loops over copies, struts and tires (the accumulator and event offsets of each strut and
-    tire are in the plan), so the per-element work is straight-line code."""
-    n, K, M, D = ip[I_N], ip[I_K], ip[I_M], ip[I_D]
-    T = ip[I_T]
-    NA = 4 * D + 6 + 5 * K + 4 * M
-    NE = 2 + 7 * K + 3 * M
-    ten_len, ten_vel = _f64(ip[I_TENLEN]), _f64(ip[I_TENVEL])
-    qfrc, qacc, qpos, qvel = _f64(ip[I_QFRC]), _f64(ip[I_QACC]), _f64(ip[I_QPOS]), _f64(ip[I_QVEL])
-    acc, ev = _f64(ip[I_ACCF]), _i64(ip[I_ACCI])
-    do_acc, do_state = ka >= 0, ks >= 0
+@njit(cache=True, nogil=True, error_model="numpy")
+def _acc_part(ip, ka):
+    """The acceleration part of sample ``ka``: body and seat accelerations, the Wk weighting."""
+    n, D = ip[I_N], ip[I_D]
+    qacc, sa = _f64(ip[I_QACC]), _f64(ip[I_SA])
+    bdof, seat = _i64(ip[I_BDOF]), _f64(ip[I_SEAT])
     wa = ka >= ip[I_SETTLE]
-    ws = do_state and ks >= ip[I_SETTLE]
-    # a trace row only while the buffer has room (after a MuJoCo reset the calls can outnumber the
-    # steps; the rollout then raises, it never writes past the buffer)
-    cap, tcols = ip[I_TCAP], ip[I_TCOLS]
-    tra = ip[I_TRACE] != 0 and do_acc and ka < cap
-    trs = ip[I_TRACE] != 0 and do_state and ks < cap
-    tr = _f64(ip[I_TRACE] if (tra or trs) else ip[I_ACCF])
-    basea, bases = ka * tcols, ks * tcols
-    bdof, bq, seatc = _i64(ip[I_BDOF]), _i64(ip[I_BQPOS]), _f64(ip[I_SEATC])
-    wk = do_acc and ip[I_WKS] != 0
-    sos, wz = _f64(ip[I_WKSOS]), _f64(ip[I_WKZ])
-    b00, b01, b02, a01, a02 = sos[0], sos[1], sos[2], sos[4], sos[5]
-    b10, b11, b12, a11, a12 = sos[6], sos[7], sos[8], sos[10], sos[11]
-    b20, b21, b22, a21, a22 = sos[12], sos[13], sos[14], sos[16], sos[17]
-    b30, b31, b32, a31, a32 = sos[18], sos[19], sos[20], sos[22], sos[23]
-    if do_acc or ws or trs:
+    # gathered first (body accelerations (D, n) after the seat's row of the scratch), so that the
+    # loop over the copies reads contiguous rows only and runs on SIMD lanes
+    ga = n + 2 * n * ip[I_K] + 2 * n * ip[I_M]
+    for j in range(D * n):
+        seat[ga + j] = qacc[bdof[j]]
+    a_g, a_ba, a_cb, a_sc = ip[I_SEAT], ip[I_BA], ip[I_CB], ip[I_SEATC]
+    for r in range(D):              # body accelerations; the seat's as a sum over the body roles
+        o = r * NBA * n
+        first = r == 0
         for c in range(n):
-            ca = c * NA
-            if do_acc:          # body and seat accelerations, the Wk weighting
-                if D == 1:
-                    av = qacc[bdof[c]]
-                    seat = 0.0 + seatc[c] * av
-                    if not np.isfinite(av):
-                        ev[c * NE + 1] = 1
-                    if wa:
-                        _sum2_lo_hi(acc, ca, av)
-                    if tra:
-                        tr[basea + c * 3 + 2] = av
-                else:
-                    seat = 0.0
-                    for r in range(D):
-                        av = qacc[bdof[c * D + r]]
-                        seat = seat + seatc[c * D + r] * av
-                        if not np.isfinite(av):
-                            ev[c * NE + 1] = 1
-                        if wa:
-                            _sum2_lo_hi(acc, ca + 4 * r, av)
-                        if tra:
-                            tr[basea + (c * D + r) * 3 + 2] = av
-                o = ca + 4 * D
-                if wa:
-                    _sum2_lo_hi(acc, o, seat)
-                if wk:      # ISO 2631-1 Wk: four direct form II transposed sections (as scipy's sosfilt)
-                    zb = c * 8
-                    x = _section(wz, zb, seat, b00, b01, b02, a01, a02)
-                    x = _section(wz, zb + 2, x, b10, b11, b12, a11, a12)
-                    x = _section(wz, zb + 4, x, b20, b21, b22, a21, a22)
-                    x = _section(wz, zb + 6, x, b30, b31, b32, a31, a32)
-                    if wa:
-                        x2 = x * x
-                        acc[o + 3] += x2
-                        acc[o + 4] += x2 * x2
-                        ax = abs(x)
-                        if ax > acc[o + 5]:
-                            acc[o + 5] = ax
-            if ws or trs:       # body positions, window count
-                if ws:
-                    ev[c * NE] += 1
-                for r in range(D):
-                    pv = qpos[bq[c * D + r]]
-                    if ws:
-                        acc[ca + 4 * r + 3] += pv * pv
-                    if trs:
-                        tr[bases + (c * D + r) * 3] = pv
-                        tr[bases + (c * D + r) * 3 + 1] = qvel[bdof[c * D + r]]
-    # struts: recorder (state part) and forces
-    sten, sc = _i64(ip[I_STEN]), _f64(ip[I_SC])
-    sacc, sev = _i64(ip[I_SACC]), _i64(ip[I_SEV])
-    sw, sdof, scoef = ip[I_SW], _i64(ip[I_SDOF]), _f64(ip[I_SCOEF])
-    struts_on = forces and ip[I_STRUTS_ON] != 0
-    iso = ip[I_ISO] != 0
+            av = _ldf(a_g, ga + r * n + c, S_G)
+            sv = 0.0 if first else _ldf(a_g, c, S_SEAT)
+            _stf(a_g, c, sv + _ldf(a_sc, r * n + c, S_SC) * av, S_SEAT)
+            _sti(a_cb, c, _ldi(a_cb, c, S_CB) | (0 if np.isfinite(av) else 1), S_CB)
+            if wa:
+                _stats_nd(a_ba, o + c, n, av, S_BA0, S_BA1, S_BA2)
+    if ip[I_WKS] != 0:              # ISO 2631-1 Wk: four direct form II transposed sections (as scipy's sosfilt)
+        sos, wz = _f64(ip[I_WKSOS]), _f64(ip[I_WKZ])
+        b00, b01, b02, a01, a02 = sos[0], sos[1], sos[2], sos[4], sos[5]
+        b10, b11, b12, a11, a12 = sos[6], sos[7], sos[8], sos[10], sos[11]
+        b20, b21, b22, a21, a22 = sos[12], sos[13], sos[14], sos[16], sos[17]
+        b30, b31, b32, a31, a32 = sos[18], sos[19], sos[20], sos[22], sos[23]
+        for c in range(n):
+            x = seat[c]
+            if wa:
+                _stats(sa, c, n, x)
+            x = _section(wz, c, n, x, b00, b01, b02, a01, a02)
+            x = _section(wz, 2 * n + c, n, x, b10, b11, b12, a11, a12)
+            x = _section(wz, 4 * n + c, n, x, b20, b21, b22, a21, a22)
+            x = _section(wz, 6 * n + c, n, x, b30, b31, b32, a31, a32)
+            if wa:
+                x2 = x * x
+                sa[SA_WK2 * n + c] += x2
+                sa[SA_WK4 * n + c] += x2 * x2
+                ax = abs(x)
+                pk = sa[SA_WKPEAK * n + c]
+                sa[SA_WKPEAK * n + c] = ax if ax > pk else pk
+    elif wa:
+        for c in range(n):
+            _stats(sa, c, n, seat[c])
+    if ip[I_TRACE] != 0 and ka < ip[I_TCAP]:
+        tr = _f64(ip[I_TRACE])
+        base = ka * ip[I_TCOLS]
+        for c in range(n):
+            for r in range(D):
+                tr[base + (c * D + r) * 3 + 2] = qacc[bdof[r * n + c]]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _strut_events(ip, ns):
+    """Stroke, stop and gas-limit entries of the struts near a limit (or with a flag up)."""
+    ten_len, sten, sc, se = _f64(ip[I_TENLEN]), _i64(ip[I_STEN]), _f64(ip[I_SC]), _i64(ip[I_SE])
+    need = _i64(ip[I_NEED])
     stops_at_travel = ip[I_STOPS_AT_TRAVEL] != 0
-    if do_state or struts_on:
-        for i in range(n * K):
-            b = i * NSC
-            t = sten[i]
-            L = ten_len[t]
-            Ld = ten_vel[t]
-            if do_state:
-                srs = L - sc[b + SC_REST]
-                x = -srs
-                nearhi, nearlo = sc[b + SC_NEARHI], sc[b + SC_NEARLO]
-                q, p = sacc[i], sev[i]
-                if not (abs(x) < 0.5) or not (abs(Ld) < 10.0):
-                    ev[p - 7 * (i % K) - 1] = 1            # the copy's unstable flag
-                if x > acc[q + 3]:
-                    acc[q + 3] = x
-                if srs > acc[q + 4]:
-                    acc[q + 4] = srs
-                if ws:
-                    _sum2_lo_hi(acc, q, srs)
-                # events: only near a limit, or while a flag is up (most steps skip all of it)
-                if x > nearhi or x < nearlo or ev[p + 6] != 0:
-                    beyond = x > sc[b + SC_TCOMP] or x < -sc[b + SC_TEXT]
-                    if beyond and ev[p] == 0:
-                        ev[p + 1] += 1
-                        if stops_at_travel:
-                            ev[p + 3] += 1
-                    ev[p] = 1 if beyond else 0
-                    if not stops_at_travel:
-                        ins = x > sc[b + SC_XCOMP] or x < -sc[b + SC_XEXT]
-                        if ins and ev[p + 2] == 0:
-                            ev[p + 3] += 1
-                        ev[p + 2] = 1 if ins else 0
-                    g = x > sc[b + SC_XGAS]
-                    if g and ev[p + 4] == 0:
-                        ev[p + 5] += 1
-                    ev[p + 4] = 1 if g else 0
-                    ev[p + 6] = 1 if (ev[p] != 0 or ev[p + 2] != 0 or ev[p + 4] != 0) else 0
-                if trs:
-                    tr[bases + 3 * n * D + i * 2] = x
-                    tr[bases + 3 * n * D + i * 2 + 1] = -Ld
-            if struts_on:
-                _scatter(qfrc, sdof, scoef, i, sw, strut_force(L, Ld, sc, b, iso))
-    # tires: recorder (state part) and road inputs
+    for i in range(ns):
+        if need[i] == 0:
+            continue
+        x = sc[SC_REST * ns + i] - ten_len[sten[i]]
+        beyond = x > sc[SC_TCOMP * ns + i] or x < -sc[SC_TEXT * ns + i]
+        if beyond and se[SE_BEYOND * ns + i] == 0:
+            se[SE_STROKE * ns + i] += 1
+            if stops_at_travel:
+                se[SE_STOPS * ns + i] += 1
+        se[SE_BEYOND * ns + i] = 1 if beyond else 0
+        if not stops_at_travel:
+            ins = x > sc[SC_XCOMP * ns + i] or x < -sc[SC_XEXT * ns + i]
+            if ins and se[SE_INSTOP * ns + i] == 0:
+                se[SE_STOPS * ns + i] += 1
+            se[SE_INSTOP * ns + i] = 1 if ins else 0
+        g = x > sc[SC_XGAS * ns + i]
+        if g and se[SE_INGAS * ns + i] == 0:
+            se[SE_GAS * ns + i] += 1
+        se[SE_INGAS * ns + i] = 1 if g else 0
+        any_up = se[SE_BEYOND * ns + i] != 0 or se[SE_INSTOP * ns + i] != 0 or se[SE_INGAS * ns + i] != 0
+        se[SE_ANY * ns + i] = 1 if any_up else 0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _state_part(ip, ks):
+    """The state part of sample ``ks``: body positions, strut strokes and events, tire loads."""
+    n, K, M, D, T = ip[I_N], ip[I_K], ip[I_M], ip[I_D], ip[I_T]
+    ns, nt = n * K, n * M
+    ten_len, ten_vel, qpos = _f64(ip[I_TENLEN]), _f64(ip[I_TENVEL]), _f64(ip[I_QPOS])
+    ws = ks >= ip[I_SETTLE]
+    if ws:
+        ip[I_COUNT] += 1
+        ba, bq = _f64(ip[I_BA]), _i64(ip[I_BQPOS])
+        for r in range(D):
+            o = (r * NBA + BA_POS2) * n
+            for c in range(n):
+                pv = qpos[bq[r * n + c]]
+                ba[o + c] += pv * pv
+    # struts: strokes, the unstable flag, extremes; events only near a limit, or while a flag is up.
+    # The tendon lengths and rates are gathered first, so the loop over the struts reads contiguous
+    # rows only and runs on SIMD lanes (an indexed load has no bounds the vectoriser can check).
+    sten = _i64(ip[I_STEN])
+    g = _f64(ip[I_SEAT])        # scratch: seat (n), strut L and rate (n K each), tire L and road (n M each),
+    # body acc (n D), strut forces (n K)
+    gl, gv = n, n + ns
+    for i in range(ns):
+        t = sten[i]
+        g[gl + i] = ten_len[t]
+        g[gv + i] = ten_vel[t]
+    near = 0
+    a_g, a_sc, a_sta, a_se, a_need = ip[I_SEAT], ip[I_SC], ip[I_STA], ip[I_SE], ip[I_NEED]
+    for i in range(ns):
+        L = _ldf(a_g, gl + i, S_G)
+        Ld = _ldf(a_g, gv + i, S_G)
+        srs = L - _ldf(a_sc, SC_REST * ns + i, S_SC)
+        x = -srs
+        bad = not (abs(x) < 0.5) or not (abs(Ld) < 10.0)
+        _sti(a_se, i, _ldi(a_se, i, S_SEBAD) | (1 if bad else 0), S_SEBAD)          # SE_BAD is row 0
+        mc = _ldf(a_sta, STA_MAXC * ns + i, S_STAC)
+        _stf(a_sta, STA_MAXC * ns + i, x if x > mc else mc, S_STAC)
+        me = _ldf(a_sta, STA_MAXE * ns + i, S_STAE)
+        _stf(a_sta, STA_MAXE * ns + i, srs if srs > me else me, S_STAE)
+        if ws:
+            _stats_nd(a_sta, i, ns, srs, S_STA0, S_STA1, S_STA2)
+        nd = 1 if ((x > _ldf(a_sc, SC_NEARHI * ns + i, S_SC)) | (x < _ldf(a_sc, SC_NEARLO * ns + i, S_SC))
+                   | (_ldi(a_se, SE_ANY * ns + i, S_SEANY) != 0)) else 0
+        _sti(a_need, i, nd, S_NEED)
+        near += nd
+    if near:
+        _strut_events(ip, ns)
+    # tires: contact force, dynamic load, lift-offs (patch lengths and road heights gathered first)
+    tten, ridx, rz = _i64(ip[I_TTEN]), _i64(ip[I_RIDX]), _f64(ip[I_RZ])
+    kk = min(ks, T - 1)
+    gt, gz = n + 2 * ns, n + 2 * ns + nt
+    for i in range(nt):
+        g[gt + i] = ten_len[tten[i]]
+        g[gz + i] = rz[ridx[i] * (T + 1) + kk]
+    a_tp, a_ta, a_te = ip[I_TP], ip[I_TA], ip[I_TE]
+    for i in range(nt):
+        zt = _ldf(a_g, gz + i, S_G)
+        kt = _ldf(a_tp, TP_K * nt + i, S_TP)
+        uni = _ldf(a_tp, TP_UNI * nt + i, S_TP) != 0.0
+        tire = kt * ((_ldf(a_tp, TP_L0 * nt + i, S_TP) + zt) - _ldf(a_g, gt + i, S_G))
+        tire = 0.0 if (uni and tire < 0.0) else tire
+        dtl = tire - _ldf(a_tp, TP_STATIC * nt + i, S_TP)
+        air = uni and tire <= 0.0
+        was = _ldi(a_te, TE_AIR * nt + i, S_TEAIR)
+        _sti(a_te, TE_LIFTS * nt + i, _ldi(a_te, TE_LIFTS * nt + i, S_TELIFT) + (1 if (air and was == 0) else 0), S_TELIFT)
+        _sti(a_te, TE_AIR * nt + i, 1 if air else 0, S_TEAIR)
+        if ws:
+            _stats_nd(a_ta, i, nt, dtl, S_TA0, S_TA1, S_TA2)
+            ad = abs(dtl)          # the largest |dynamic load|; divided by the static load at the end
+            pk = _ldf(a_ta, TA_MAXABS * nt + i, S_TAMAX)
+            _stf(a_ta, TA_MAXABS * nt + i, ad if ad > pk else pk, S_TAMAX)
+            _sti(a_te, TE_NOCONTACT * nt + i, _ldi(a_te, TE_NOCONTACT * nt + i, S_TENOC) + (1 if air else 0), S_TENOC)
+    if ip[I_TRACE] != 0 and ks < ip[I_TCAP]:
+        _trace_state(ip, ks)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _trace_state(ip, ks):
+    """The state part of trace row ``ks`` (recordings only)."""
+    n, K, M, D, T = ip[I_N], ip[I_K], ip[I_M], ip[I_D], ip[I_T]
+    ns, nt = n * K, n * M
+    ten_len, ten_vel, qpos, qvel = _f64(ip[I_TENLEN]), _f64(ip[I_TENVEL]), _f64(ip[I_QPOS]), _f64(ip[I_QVEL])
+    tr = _f64(ip[I_TRACE])
+    base = ks * ip[I_TCOLS]
+    bq, bdof = _i64(ip[I_BQPOS]), _i64(ip[I_BDOF])
+    for c in range(n):
+        for r in range(D):
+            tr[base + (c * D + r) * 3] = qpos[bq[r * n + c]]
+            tr[base + (c * D + r) * 3 + 1] = qvel[bdof[r * n + c]]
+    sten, sc = _i64(ip[I_STEN]), _f64(ip[I_SC])
+    for i in range(ns):
+        tr[base + 3 * n * D + i * 2] = sc[SC_REST * ns + i] - ten_len[sten[i]]
+        tr[base + 3 * n * D + i * 2 + 1] = -ten_vel[sten[i]]
+    tten, tp, ridx, rz = _i64(ip[I_TTEN]), _f64(ip[I_TP]), _i64(ip[I_RIDX]), _f64(ip[I_RZ])
+    kk = min(ks, T - 1)
+    for i in range(nt):
+        tl = ten_len[tten[i]]
+        zt = rz[ridx[i] * (T + 1) + kk]
+        kt = tp[TP_K * nt + i]
+        tire = kt * ((tp[TP_L0 * nt + i] + zt) - tl)
+        if tp[TP_UNI * nt + i] != 0.0 and tire < 0.0:
+            tire = 0.0
+        off = base + 3 * n * D + 2 * n * K + i * 5
+        tr[off] = tl
+        tr[off + 1] = ten_vel[tten[i]]
+        tr[off + 2] = zt
+        tr[off + 3] = tire
+        tr[off + 4] = tire - tp[TP_STATIC * nt + i]
+    nq = ip[I_NQC]
+    cq = _i64(ip[I_CQPOS])
+    off = base + 3 * n * D + 2 * n * K + 5 * n * M
+    for q in range(n * nq):
+        tr[off + q] = qpos[cq[q]]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _forces(ip, step, tau, gathered):
+    """The strut forces and the road inputs along the tires at t = step dt + tau (``gathered``: the
+    state part of this pass already gathered the strut lengths and rates into the scratch)."""
+    n, K, M, T = ip[I_N], ip[I_K], ip[I_M], ip[I_T]
+    ns, nt = n * K, n * M
+    ten_len, ten_vel, qfrc = _f64(ip[I_TENLEN]), _f64(ip[I_TENVEL]), _f64(ip[I_QFRC])
+    if ip[I_STRUTS_ON] != 0:
+        g = _f64(ip[I_SEAT])
+        gl, gv, gf = n, n + ns, n + 2 * ns + 2 * nt + ip[I_D] * n
+        if not gathered:
+            sten = _i64(ip[I_STEN])
+            for i in range(ns):
+                t = sten[i]
+                g[gl + i] = ten_len[t]
+                g[gv + i] = ten_vel[t]
+        a_g, a_sc = ip[I_SEAT], ip[I_SC]
+        # two loops, so that the isothermal one (on SIMD lanes, no call) never evaluates the power
+        # (one loop with the branch inside becomes a select: both sides for every strut)
+        if ip[I_ISO] != 0:
+            for i in range(ns):
+                f = strut_force(_ldf(a_g, gl + i, S_G), _ldf(a_g, gv + i, S_G), a_sc, i, ns, True)
+                _stf(a_g, gf + i, f, S_SF)
+        else:
+            for i in range(ns):
+                f = strut_force(_ldf(a_g, gl + i, S_G), _ldf(a_g, gv + i, S_G), a_sc, i, ns, False)
+                _stf(a_g, gf + i, f, S_SF)
     tten, tp = _i64(ip[I_TTEN]), _f64(ip[I_TP])
-    tacc, tev = _i64(ip[I_TACC]), _i64(ip[I_TEV])
     ridx, rz, rr = _i64(ip[I_RIDX]), _f64(ip[I_RZ]), _f64(ip[I_RRATE])
     tw, tdof, tcoef = ip[I_TW], _i64(ip[I_TDOF]), _f64(ip[I_TCOEF])
-    kk = min(ks, T - 1) if do_state else 0              # road sample of the state part
-    kf = min(step, T - 1)                               # road sample of the forces
-    if do_state or forces:
-        for i in range(n * M):
-            b = i * NTP
-            u = ridx[i]
-            kt, l0, uni = tp[b + TP_K], tp[b + TP_L0], tp[b + TP_UNI] != 0.0
-            tl = ten_len[tten[i]]
-            if do_state:
-                zt = rz[u * (T + 1) + kk]
-                tire = kt * ((l0 + zt) - tl)
-                if uni and tire < 0.0:
-                    tire = 0.0
-                dtl = tire - tp[b + TP_STATIC]
-                q, p = tacc[i], tev[i]
-                air = uni and tire <= 0.0
-                if uni:
-                    if air and ev[p] == 0:
-                        ev[p + 1] += 1
-                    ev[p] = 1 if air else 0
-                if ws:
-                    _sum2_lo_hi(acc, q, dtl)
-                    ad = abs(dtl)          # the largest |dynamic load|; divided by the static load at the end
-                    if ad > acc[q + 3]:
-                        acc[q + 3] = ad
-                    if air:
-                        ev[p + 2] += 1
-                if trs:
-                    off = bases + 3 * n * D + 2 * n * K + i * 5
-                    tr[off] = tl
-                    tr[off + 1] = ten_vel[tten[i]]
-                    tr[off + 2] = zt
-                    tr[off + 3] = tire
-                    tr[off + 4] = dtl
-            if forces:          # the road input along the tire, interpolated inside the step
-                z = rz[u * (T + 1) + kf] + tau * rr[u * T + kf]
-                kz = kt * z
-                if uni:
-                    cc = l0 - tl
-                    cc = cc + z
-                    if cc < 0.0:
-                        kz = kz - cc * kt
-                _scatter(qfrc, tdof, tcoef, i, tw, kz)
-    if trs:
-        nq = ip[I_NQC]
-        cq = _i64(ip[I_CQPOS])
-        off = bases + 3 * n * D + 2 * n * K + 5 * n * M
-        for q in range(n * nq):
-            tr[off + q] = qpos[cq[q]]
+    kf = min(step, T - 1)
+    g = _f64(ip[I_SEAT])
+    gf = n + 2 * ns + 2 * nt + ip[I_D] * n
+    gk = gf + ns
+    for i in range(nt):          # the road input along the tire, interpolated inside the step
+        u = ridx[i]
+        kt = tp[TP_K * nt + i]
+        z = rz[u * (T + 1) + kf] + tau * rr[u * T + kf]
+        kz = kt * z
+        if tp[TP_UNI * nt + i] != 0.0:
+            cc = tp[TP_L0 * nt + i] - ten_len[tten[i]]
+            cc = cc + z
+            if cc < 0.0:
+                kz = kz - cc * kt
+        g[gk + i] = kz
+    # the forces are added after the tire loop: reading a strut force right after its SIMD store
+    # would stall on store-to-load forwarding (measured: 7.0 against 3.1 ns per candidate-step)
+    if ip[I_STRUTS_ON] != 0:
+        sw, sdof, scoef = ip[I_SW], _i64(ip[I_SDOF]), _f64(ip[I_SCOEF])
+        for i in range(ns):
+            _scatter(qfrc, sdof, scoef, i, sw, g[gf + i])
+    for i in range(nt):
+        _scatter(qfrc, tdof, tcoef, i, tw, g[gk + i])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
+def _pass(ip, ka, ks, step, forces, tau):
+    """One pass: the acceleration part of sample ``ka`` (if >= 0), the state part of sample ``ks``
+    (if >= 0), and (if ``forces``) the strut forces and the road inputs at t = step dt + tau."""
+    if ka >= 0:
+        _acc_part(ip, ka)
+    if ks >= 0:
+        _state_part(ip, ks)
+    if forces:
+        _forces(ip, step, tau, ks >= 0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def passive_kernel(d):
     """Passive stage for the data at address ``d`` (forces, and the recorder once per step);
     returns False if it is not registered."""
@@ -387,11 +542,11 @@ def passive_kernel(d):
         ka = step
     k = min(step, ip[I_T] - 1)
     frac = 0.0 if stage == 0 else (1.0 if stage == 3 else 0.5)
-    _pass(ip, fp, ka, ks, step, True, (step - k + frac) * fp[F_DT])
+    _pass(ip, ka, ks, step, True, (step - k + frac) * fp[F_DT])
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def flush(d):
     """Record the accelerations of the last step of a chunk (Euler, implicitfast) for the data at
     address ``d``; called by the engine after every chunk. False if ``d`` is not registered."""
@@ -402,7 +557,7 @@ def flush(d):
     ip = _i64(reg[row * 4 + 1])
     if ip[I_PEND] != 0:
         ip[I_PEND] = 0
-        _pass(ip, _f64(reg[row * 4 + 2]), ip[I_STEP] - 1, -1, 0, False, 0.0)
+        _pass(ip, ip[I_STEP] - 1, -1, 0, False, 0.0)
     return True
 
 

@@ -28,7 +28,7 @@ _STATIC: "OrderedDict[int, tuple[BatchLayout, dict]]" = OrderedDict()
 _STATIC_LOCK = threading.Lock()
 
 
-def _static(lay: BatchLayout) -> dict:
+def _static(k: Any, lay: BatchLayout) -> dict:
     """The layout-only arrays of a plan (cached per layout object, which the cache keeps alive)."""
     with _STATIC_LOCK:
         hit = _STATIC.get(id(lay))
@@ -45,31 +45,14 @@ def _static(lay: BatchLayout) -> dict:
             for q, (d_, c_) in enumerate(terms):
                 dof[:, j, q], coef[:, j, q] = d_, c_
         st[name + "w"], st[name + "dof"], st[name + "coef"] = w, dof.reshape(-1), coef.reshape(-1)
-    st["bdof"] = np.stack([lay.body_dof[r] for r in lay.body_dof], axis=-1).astype(np.int64).reshape(-1)
-    st["bq"] = np.ascontiguousarray(lay.body_qpos.reshape(-1).astype(np.int64))
+    # body dofs, qpos and seat coefficients (D, n): one row per body role, the copies contiguous
+    st["bdof"] = np.stack([lay.body_dof[r] for r in lay.body_dof]).astype(np.int64).reshape(-1)
+    st["bq"] = np.ascontiguousarray(lay.body_qpos.reshape(n, D).T.astype(np.int64)).reshape(-1)
     seat = np.array([u.seat_xy for u in lay.units])
     st["seatc"] = np.stack([np.ones(n) if r == "heave" else (-seat[:, 0] if r == "pitch" else seat[:, 1])
-                            for r in lay.body_dof], axis=-1).reshape(-1)
+                            for r in lay.body_dof]).reshape(-1)
     st["cqpos"] = lay.copy_qpos.reshape(-1).astype(np.int64)
-    NA, NE = 4 * D + 6 + 5 * K + 4 * M, 2 + 7 * K + 3 * M      # accumulator and event columns per copy
-    c, j = np.divmod(np.arange(n * K), K)
-    st["sacc"], st["sev"] = c * NA + 4 * D + 6 + 5 * j, c * NE + 2 + 7 * j
-    c, j = np.divmod(np.arange(n * M), M)
-    st["tacc"], st["tev"] = c * NA + 4 * D + 6 + 5 * K + 4 * j, c * NE + 2 + 7 * K + 3 * j
-    for name in ("sacc", "sev", "tacc", "tev"):
-        st[name] = st[name].astype(np.int64)
-    row = np.zeros(4 * D + 6 + 5 * K + 4 * M)        # accumulators before the first sample
-    for r in range(D):
-        row[4 * r + 1], row[4 * r + 2] = np.inf, -np.inf
-    o = 4 * D
-    row[o + 1], row[o + 2] = np.inf, -np.inf
-    o += 6
-    for j in range(K):
-        row[o + 5 * j + 1], row[o + 5 * j + 2:o + 5 * j + 5] = np.inf, -np.inf
-    o += 5 * K
-    for j in range(M):
-        row[o + 4 * j + 1], row[o + 4 * j + 2] = np.inf, -np.inf
-    st["acc0"] = np.tile(row, (n, 1))
+    st["acc0"] = _initial_accumulators(k, n, K, M, D)
     st["trace_cols"] = 3 * n * D + 2 * n * K + 5 * n * M + lay.copy_qpos.size
     for a in st.values():
         if isinstance(a, np.ndarray):
@@ -104,7 +87,8 @@ class Plan:
         n, K, M = lay.n, lay.K, lay.M
         D = len(lay.body_dof)
         self.n, self.K, self.M, self.D = n, K, M, D
-        st = _static(lay)
+        self.k = k
+        st = _static(k, lay)
         keep = self._keep = [st]
 
         def addr(a: np.ndarray) -> int:
@@ -126,17 +110,32 @@ class Plan:
         ip[k.I_STEN], ip[k.I_TTEN] = st["sten"].ctypes.data, st["tten"].ctypes.data
         ip[k.I_SW], ip[k.I_SDOF], ip[k.I_SCOEF] = st["sw"], st["sdof"].ctypes.data, st["scoef"].ctypes.data
         ip[k.I_TW], ip[k.I_TDOF], ip[k.I_TCOEF] = st["tw"], st["tdof"].ctypes.data, st["tcoef"].ctypes.data
-        ip[k.I_SC] = addr(strut_table(k, coeffs, rest.reshape(-1)))
+        ip[k.I_SC] = addr(strut_table(k, coeffs, rest.reshape(-1)).T)
         static = lay.tire_stiffness * lay.tire_spring_length
         self.tire_static = lay.tire_load           # N (n, M): the statics' loads, as the NumPy reducer divides by
         tp = np.stack([lay.tire_stiffness, lay.tire_spring_length, unilateral.astype(float), static], axis=-1)
-        ip[k.I_TP] = addr(tp.reshape(n * M, k.NTP))
+        ip[k.I_TP] = addr(tp.reshape(n * M, k.NTP).T)
         ip[k.I_RIDX] = addr(road.index.reshape(-1).astype(np.int64))
         ip[k.I_RZ], ip[k.I_RRATE] = addr(road.z), addr(road.rate)
         ip[k.I_BDOF], ip[k.I_BQPOS], ip[k.I_SEATC] = st["bdof"].ctypes.data, st["bq"].ctypes.data, st["seatc"].ctypes.data
+        ns, nt = n * K, n * M
         self.acc = _private(st["acc0"].shape, fill=st["acc0"])
-        self.events = _private((n, 2 + 7 * K + 3 * M), np.int64)
-        ip[k.I_ACCF], ip[k.I_ACCI] = self.acc.ctypes.data, self.events.ctypes.data
+        nb = D * k.NBA * n
+        self.body_acc = self.acc[:nb].reshape(D, k.NBA, n)
+        self.seat_acc = self.acc[nb:nb + k.NSA * n].reshape(k.NSA, n)
+        self.strut_acc = self.acc[nb + k.NSA * n:nb + k.NSA * n + k.NSTA * ns].reshape(k.NSTA, n, K)
+        self.tire_acc = self.acc[nb + k.NSA * n + k.NSTA * ns:].reshape(k.NTA, n, M)
+        self.events = _private((n + k.NSE * ns + k.NTE * nt,), np.int64)
+        self.copy_bad = self.events[:n]
+        self.strut_events = self.events[n:n + k.NSE * ns].reshape(k.NSE, n, K)
+        self.tire_events = self.events[n + k.NSE * ns:].reshape(k.NTE, n, M)
+        for slot, part in ((k.I_BA, self.body_acc), (k.I_SA, self.seat_acc), (k.I_STA, self.strut_acc),
+                           (k.I_TA, self.tire_acc), (k.I_CB, self.copy_bad), (k.I_SE, self.strut_events),
+                           (k.I_TE, self.tire_events)):
+            ip[slot] = part.ctypes.data
+        self.scratch = _private((n + 2 * ns + 2 * nt + D * n + ns + nt,))   # a sample's seat accelerations and gathered inputs
+        self.need = _private((ns,), np.int64)           # struts whose events are due this sample
+        ip[k.I_SEAT], ip[k.I_NEED] = self.scratch.ctypes.data, self.need.ctypes.data
         fs = 1.0 / dt
         self.wk = WK_MIN_SAMPLE_RATE * (1 - 1e-12) <= fs <= WK_MAX_SAMPLE_RATE * (1 + 1e-12)
         sos = wk_sos(fs) if self.wk else np.zeros((4, 6))
@@ -144,15 +143,13 @@ class Plan:
             raise RuntimeError(f"the native recorder runs four Wk sections, the design has {sos.shape[0]}")
         ip[k.I_WKS] = 4 if self.wk else 0
         ip[k.I_WKSOS] = addr(sos)
-        self.wz = _private((n, 4, 2))
+        self.wz = _private((4, 2, n))
         ip[k.I_WKZ] = self.wz.ctypes.data
         stops = bool(np.all(coeffs.x_comp == coeffs.travel_comp) and np.all(coeffs.x_ext == coeffs.travel_ext))
         ip[k.I_STOPS_AT_TRAVEL] = int(stops)
         ip[k.I_ISO] = int(coeffs.isothermal)   # as the NumPy kernel: the V0/V form only if the whole batch is isothermal
         self.trace_cols = st["trace_cols"]
         ip[k.I_CQPOS], ip[k.I_NQC] = st["cqpos"].ctypes.data, lay.copy_qpos.shape[1]
-        for slot, name in ((k.I_SACC, "sacc"), (k.I_SEV, "sev"), (k.I_TACC, "tacc"), (k.I_TEV, "tev")):
-            ip[slot] = st[name].ctypes.data
         self.trace = np.zeros((trace_rows, self.trace_cols)) if trace_rows else None
         ip[k.I_TRACE] = self.trace.ctypes.data if trace_rows else 0
         ip[k.I_TCAP], ip[k.I_TCOLS] = trace_rows, self.trace_cols
@@ -161,8 +158,9 @@ class Plan:
 
     def unstable_in_chunk(self) -> np.ndarray:
         """Copies flagged unstable since the last call (n,) bool; clears the flags."""
-        bad = self.events[:, 1] != 0
-        self.events[:, 1] = 0
+        bad = (self.copy_bad != 0) | np.any(self.strut_events[0] != 0, axis=1)
+        self.copy_bad[:] = 0
+        self.strut_events[0] = 0
         return bad
 
 
@@ -192,11 +190,26 @@ def strut_table(k: Any, c: StrutCoefficients, rest: np.ndarray) -> np.ndarray:
     return t
 
 
+def _initial_accumulators(k: Any, n: int, K: int, M: int, D: int) -> np.ndarray:
+    """The accumulators before the first sample, flat: body (D, NBA, n), seat (NSA, n), struts
+    (NSTA, n K), tires (NTA, n M); minima start at +inf, maxima (and the largest strokes) at -inf."""
+    body = np.zeros((D, k.NBA, n))
+    body[:, k.BA_LO], body[:, k.BA_HI] = np.inf, -np.inf
+    seat = np.zeros((k.NSA, n))
+    seat[k.SA_LO], seat[k.SA_HI] = np.inf, -np.inf
+    strut = np.zeros((k.NSTA, n * K))
+    strut[k.STA_LO] = np.inf
+    strut[k.STA_HI], strut[k.STA_MAXC], strut[k.STA_MAXE] = -np.inf, -np.inf, -np.inf
+    tire = np.zeros((k.NTA, n * M))
+    tire[k.TA_LO], tire[k.TA_HI] = np.inf, -np.inf
+    return np.concatenate([body.reshape(-1), seat.reshape(-1), strut.reshape(-1), tire.reshape(-1)])
+
+
 def results(plan: Plan, stable: np.ndarray, dt: float, dofs: tuple[str, ...]) -> dict:
     """The metric arrays of a finished plan, in the layout of :meth:`hps_mujoco.reduce.Reducer.results`."""
-    n, K, M, D = plan.n, plan.K, plan.M, plan.D
-    a, e = plan.acc, plan.events
-    count = int(e[0, 0])
+    k = plan.k
+    n = plan.n
+    count = int(plan.ip[k.I_COUNT])
     cnt = max(count, 1)
 
     def nan(v: np.ndarray) -> np.ndarray:
@@ -204,33 +217,30 @@ def results(plan: Plan, stable: np.ndarray, dt: float, dofs: tuple[str, ...]) ->
 
     out: dict = {"stable": stable.copy()}
     for r, role in enumerate(dofs):
-        out[f"rms_{role}_acc"] = nan(np.sqrt(a[:, 4 * r] / cnt))
-        out[f"pkpk_{role}_acc"] = nan(a[:, 4 * r + 2] - a[:, 4 * r + 1])
-        out[f"rms_{role}"] = nan(np.sqrt(a[:, 4 * r + 3] / cnt))
-    o = 4 * D
-    out["rms_seat_acc"] = nan(np.sqrt(a[:, o] / cnt))
+        b = plan.body_acc[r]
+        out[f"rms_{role}_acc"] = nan(np.sqrt(b[k.BA_SUM2] / cnt))
+        out[f"pkpk_{role}_acc"] = nan(b[k.BA_HI] - b[k.BA_LO])
+        out[f"rms_{role}"] = nan(np.sqrt(b[k.BA_POS2] / cnt))
+    sa = plan.seat_acc
+    out["rms_seat_acc"] = nan(np.sqrt(sa[k.SA_SUM2] / cnt))
     if plan.wk and count:
-        rms = np.sqrt(a[:, o + 3] / count)
+        rms = np.sqrt(sa[k.SA_WK2] / count)
         with np.errstate(divide="ignore", invalid="ignore"):
-            crest = np.where(rms > 0, a[:, o + 5] / np.where(rms > 0, rms, 1.0), np.nan)
-        out.update(wrms_seat_wk=nan(rms), vdv_seat_wk=nan((a[:, o + 4] * dt) ** 0.25),
+            crest = np.where(rms > 0, sa[k.SA_WKPEAK] / np.where(rms > 0, rms, 1.0), np.nan)
+        out.update(wrms_seat_wk=nan(rms), vdv_seat_wk=nan((sa[k.SA_WK4] * dt) ** 0.25),
                    crest_factor_seat_wk=nan(np.where(np.isfinite(rms), crest, np.nan)))
     else:
-        out.update({k: np.full(n, np.nan) for k in ("wrms_seat_wk", "vdv_seat_wk", "crest_factor_seat_wk")})
-    o += 6
-    st = a[:, o:o + 5 * K].reshape(n, K, 5)
-    es = e[:, 2:2 + 7 * K].reshape(n, K, 7)
-    lo, hi = st[..., 1], st[..., 2]
-    out["strut"] = {"rms_srs": nan(np.sqrt(st[..., 0] / cnt)), "pkpk_srs": nan(hi - lo),
-                    "peak_abs_srs": nan(np.maximum(np.abs(lo), np.abs(hi))), "end_stop_hits": es[..., 3].copy(),
-                    "gas_limit_hits": es[..., 5].copy(), "stroke_exceedances": es[..., 1].copy(),
-                    "max_compression": nan(st[..., 3]), "max_extension": nan(st[..., 4])}
-    o += 5 * K
-    ti = a[:, o:o + 4 * M].reshape(n, M, 4)
-    et = e[:, 2 + 7 * K:].reshape(n, M, 3)
-    out["tire"] = {"rms_dtl": nan(np.sqrt(ti[..., 0] / cnt)), "pkpk_dtl": nan(ti[..., 2] - ti[..., 1]),
-                   "max_dtl_ratio": nan(ti[..., 3] / plan.tire_static), "lift_off_events": et[..., 1].copy(),
-                   "contact_loss_fraction": et[..., 2] / cnt}
+        out.update({key: np.full(n, np.nan) for key in ("wrms_seat_wk", "vdv_seat_wk", "crest_factor_seat_wk")})
+    st, es = plan.strut_acc, plan.strut_events
+    lo, hi = st[k.STA_LO], st[k.STA_HI]
+    out["strut"] = {"rms_srs": nan(np.sqrt(st[k.STA_SUM2] / cnt)), "pkpk_srs": nan(hi - lo),
+                    "peak_abs_srs": nan(np.maximum(np.abs(lo), np.abs(hi))), "end_stop_hits": es[k.SE_STOPS].copy(),
+                    "gas_limit_hits": es[k.SE_GAS].copy(), "stroke_exceedances": es[k.SE_STROKE].copy(),
+                    "max_compression": nan(st[k.STA_MAXC]), "max_extension": nan(st[k.STA_MAXE])}
+    ti, et = plan.tire_acc, plan.tire_events
+    out["tire"] = {"rms_dtl": nan(np.sqrt(ti[k.TA_SUM2] / cnt)), "pkpk_dtl": nan(ti[k.TA_HI] - ti[k.TA_LO]),
+                   "max_dtl_ratio": nan(ti[k.TA_MAXABS] / plan.tire_static), "lift_off_events": et[k.TE_LIFTS].copy(),
+                   "contact_loss_fraction": et[k.TE_NOCONTACT] / cnt}
     return out
 
 
