@@ -54,6 +54,29 @@ def _static(k: Any, lay: BatchLayout) -> dict:
     st["cqpos"] = lay.copy_qpos.reshape(-1).astype(np.int64)
     st["acc0"] = _initial_accumulators(k, n, K, M, D)
     st["trace_cols"] = 3 * n * D + 2 * n * K + 5 * n * M + lay.copy_qpos.size
+    ns, nt = n * K, n * M
+    # the int plan's layout-only slots, and where each written array sits in a plan's two blocks
+    ip0 = np.zeros(k.I_SIZE, dtype=np.int64)
+    ip0[k.I_N], ip0[k.I_K], ip0[k.I_M], ip0[k.I_D] = n, K, M, D
+    ip0[k.I_SW], ip0[k.I_TW], ip0[k.I_NQC] = st["sw"], st["tw"], lay.copy_qpos.shape[1]
+    ip0[k.I_TCOLS] = st["trace_cols"]
+    for slot, name in ((k.I_STEN, "sten"), (k.I_TTEN, "tten"), (k.I_SDOF, "sdof"), (k.I_SCOEF, "scoef"),
+                       (k.I_TDOF, "tdof"), (k.I_TCOEF, "tcoef"), (k.I_BDOF, "bdof"), (k.I_BQPOS, "bq"),
+                       (k.I_SEATC, "seatc"), (k.I_CQPOS, "cqpos")):
+        ip0[slot] = st[name].ctypes.data
+    st["ip0"] = ip0
+    nb = D * k.NBA * n
+    acc_size = nb + k.NSA * n + k.NSTA * ns + k.NTA * nt
+    scratch = acc_size                      # a sample's seat accelerations and gathered inputs
+    wz = scratch + n + 2 * ns + 2 * nt + D * n + ns + nt
+    ev = k.I_SIZE
+    need = ev + n + k.NSE * ns + k.NTE * nt
+    st["offsets"] = {
+        "acc_size": acc_size, "wz": wz, "float_size": wz + 8 * n, "int_size": need + ns,
+        "float_slots": ((k.I_BA, 0), (k.I_SA, nb), (k.I_STA, nb + k.NSA * n), (k.I_TA, nb + k.NSA * n + k.NSTA * ns),
+                        (k.I_SEAT, scratch), (k.I_WKZ, wz)),
+        "int_slots": ((k.I_CB, ev), (k.I_SE, ev + n), (k.I_TE, ev + n + k.NSE * ns), (k.I_NEED, need))}
+    st["tire_tables"] = {}
     for a in st.values():
         if isinstance(a, np.ndarray):
             a.flags.writeable = False
@@ -62,6 +85,31 @@ def _static(k: Any, lay: BatchLayout) -> dict:
         while len(_STATIC) > 16:
             _STATIC.popitem(last=False)
     return st
+
+
+def _tire_table(k: Any, st: dict, lay: BatchLayout, unilateral: np.ndarray) -> np.ndarray:
+    """The (NTP, n M) tire table of a layout and a tire model (cached in the layout's statics)."""
+    key = np.asarray(unilateral, dtype=bool).tobytes()
+    tp = st["tire_tables"].get(key)
+    if tp is None:
+        static = lay.tire_stiffness * lay.tire_spring_length
+        rows = [lay.tire_stiffness, lay.tire_spring_length, np.asarray(unilateral, dtype=float), static]
+        tp = np.ascontiguousarray(np.stack([np.broadcast_to(r, lay.tire_stiffness.shape).reshape(-1) for r in rows]))
+        tp.flags.writeable = False
+        st["tire_tables"][key] = tp
+    return tp
+
+
+_SOS: dict = {}
+
+
+def _sos(fs: float) -> np.ndarray:
+    """The Wk sections at fs Hz (:func:`hps_mujoco.comfort.wk_sos`), designed once per rate here."""
+    sos = _SOS.get(fs)
+    if sos is None:
+        sos = _SOS[fs] = np.ascontiguousarray(wk_sos(fs))
+        sos.flags.writeable = False
+    return sos
 
 
 def _private(shape: tuple[int, ...], dtype: Any = np.float64, fill: np.ndarray | None = None) -> np.ndarray:
@@ -86,6 +134,7 @@ class Plan:
                  integrator: str, settle_step: int, dt: float, strut_callback: bool, trace_rows: int) -> None:
         n, K, M = lay.n, lay.K, lay.M
         D = len(lay.body_dof)
+        ns, nt = n * K, n * M
         self.n, self.K, self.M, self.D = n, K, M, D
         self.k = k
         st = _static(k, lay)
@@ -96,64 +145,58 @@ class Plan:
             keep.append(a)
             return a.ctypes.data
 
-        ip = _private((k.I_SIZE,), np.int64)
-        fp = np.zeros(k.F_SIZE)
+        # two private blocks, carved into the arrays the callback writes (offsets in the layout cache)
+        o = st["offsets"]
+        ints = _private((o["int_size"],), np.int64)
+        ints[:k.I_SIZE] = st["ip0"]                       # sizes and the layout's own array addresses
+        floats = _private((o["float_size"],))
+        floats[:o["acc_size"]] = st["acc0"]
+        ip = self.ip = ints[:k.I_SIZE]
+        fb, ib = floats.ctypes.data, ints.ctypes.data
+        for slot, off in o["float_slots"]:
+            ip[slot] = fb + 8 * off
+        for slot, off in o["int_slots"]:
+            ip[slot] = ib + 8 * off
+        self.acc = floats[:o["acc_size"]]
+        acc, nb = self.acc, D * k.NBA * n
+        self.body_acc = acc[:nb].reshape(D, k.NBA, n)
+        self.seat_acc = acc[nb:nb + k.NSA * n].reshape(k.NSA, n)
+        self.strut_acc = acc[nb + k.NSA * n:nb + k.NSA * n + k.NSTA * ns].reshape(k.NSTA, n, K)
+        self.tire_acc = acc[nb + k.NSA * n + k.NSTA * ns:].reshape(k.NTA, n, M)
+        ev = ints[k.I_SIZE:k.I_SIZE + n + k.NSE * ns + k.NTE * nt]
+        self.events = ev
+        self.copy_bad = ev[:n]
+        self.strut_events = ev[n:n + k.NSE * ns].reshape(k.NSE, n, K)
+        self.tire_events = ev[n + k.NSE * ns:].reshape(k.NTE, n, M)
+        self.wz = floats[o["wz"]:o["wz"] + 8 * n].reshape(4, 2, n)
+        fp = self.fp = np.zeros(k.F_SIZE)
         fp[k.F_DT] = dt
-        ip[k.I_N], ip[k.I_K], ip[k.I_M], ip[k.I_D] = n, K, M, D
         ip[k.I_NSTAGE] = len(stage_fractions(integrator))
         ip[k.I_T] = road.rate.shape[1]
         ip[k.I_SETTLE] = settle_step
         ip[k.I_STRUTS_ON] = int(strut_callback)
-        for slot, arr in ((k.I_TENLEN, data.ten_length), (k.I_TENVEL, data.ten_velocity), (k.I_QFRC, data.qfrc_passive),
-                          (k.I_QACC, data.qacc), (k.I_QPOS, data.qpos), (k.I_QVEL, data.qvel)):
-            ip[slot] = arr.ctypes.data                       # MjData's own buffers (views)
-        ip[k.I_STEN], ip[k.I_TTEN] = st["sten"].ctypes.data, st["tten"].ctypes.data
-        ip[k.I_SW], ip[k.I_SDOF], ip[k.I_SCOEF] = st["sw"], st["sdof"].ctypes.data, st["scoef"].ctypes.data
-        ip[k.I_TW], ip[k.I_TDOF], ip[k.I_TCOEF] = st["tw"], st["tdof"].ctypes.data, st["tcoef"].ctypes.data
-        ip[k.I_SC] = addr(strut_table(k, coeffs, rest.reshape(-1)).T)
-        static = lay.tire_stiffness * lay.tire_spring_length
+        ip[k.I_TENLEN], ip[k.I_TENVEL] = data.ten_length.ctypes.data, data.ten_velocity.ctypes.data
+        ip[k.I_QFRC], ip[k.I_QACC] = data.qfrc_passive.ctypes.data, data.qacc.ctypes.data
+        ip[k.I_QPOS], ip[k.I_QVEL] = data.qpos.ctypes.data, data.qvel.ctypes.data     # MjData's own buffers
+        ip[k.I_SC] = addr(strut_table(k, coeffs, rest.reshape(-1)))
         self.tire_static = lay.tire_load           # N (n, M): the statics' loads, as the NumPy reducer divides by
-        tp = np.stack([lay.tire_stiffness, lay.tire_spring_length, unilateral.astype(float), static], axis=-1)
-        ip[k.I_TP] = addr(tp.reshape(n * M, k.NTP).T)
+        ip[k.I_TP] = _tire_table(k, st, lay, unilateral).ctypes.data
         ip[k.I_RIDX] = addr(road.index.reshape(-1).astype(np.int64))
         ip[k.I_RZ], ip[k.I_RRATE] = addr(road.z), addr(road.rate)
-        ip[k.I_BDOF], ip[k.I_BQPOS], ip[k.I_SEATC] = st["bdof"].ctypes.data, st["bq"].ctypes.data, st["seatc"].ctypes.data
-        ns, nt = n * K, n * M
-        self.acc = _private(st["acc0"].shape, fill=st["acc0"])
-        nb = D * k.NBA * n
-        self.body_acc = self.acc[:nb].reshape(D, k.NBA, n)
-        self.seat_acc = self.acc[nb:nb + k.NSA * n].reshape(k.NSA, n)
-        self.strut_acc = self.acc[nb + k.NSA * n:nb + k.NSA * n + k.NSTA * ns].reshape(k.NSTA, n, K)
-        self.tire_acc = self.acc[nb + k.NSA * n + k.NSTA * ns:].reshape(k.NTA, n, M)
-        self.events = _private((n + k.NSE * ns + k.NTE * nt,), np.int64)
-        self.copy_bad = self.events[:n]
-        self.strut_events = self.events[n:n + k.NSE * ns].reshape(k.NSE, n, K)
-        self.tire_events = self.events[n + k.NSE * ns:].reshape(k.NTE, n, M)
-        for slot, part in ((k.I_BA, self.body_acc), (k.I_SA, self.seat_acc), (k.I_STA, self.strut_acc),
-                           (k.I_TA, self.tire_acc), (k.I_CB, self.copy_bad), (k.I_SE, self.strut_events),
-                           (k.I_TE, self.tire_events)):
-            ip[slot] = part.ctypes.data
-        self.scratch = _private((n + 2 * ns + 2 * nt + D * n + ns + nt,))   # a sample's seat accelerations and gathered inputs
-        self.need = _private((ns,), np.int64)           # struts whose events are due this sample
-        ip[k.I_SEAT], ip[k.I_NEED] = self.scratch.ctypes.data, self.need.ctypes.data
         fs = 1.0 / dt
         self.wk = WK_MIN_SAMPLE_RATE * (1 - 1e-12) <= fs <= WK_MAX_SAMPLE_RATE * (1 + 1e-12)
-        sos = wk_sos(fs) if self.wk else np.zeros((4, 6))
+        sos = _sos(fs) if self.wk else np.zeros((4, 6))
         if sos.shape != (4, 6):
             raise RuntimeError(f"the native recorder runs four Wk sections, the design has {sos.shape[0]}")
         ip[k.I_WKS] = 4 if self.wk else 0
         ip[k.I_WKSOS] = addr(sos)
-        self.wz = _private((4, 2, n))
-        ip[k.I_WKZ] = self.wz.ctypes.data
-        stops = bool(np.all(coeffs.x_comp == coeffs.travel_comp) and np.all(coeffs.x_ext == coeffs.travel_ext))
+        stops = bool(np.array_equal(coeffs.x_comp, coeffs.travel_comp) and np.array_equal(coeffs.x_ext, coeffs.travel_ext))
         ip[k.I_STOPS_AT_TRAVEL] = int(stops)
         ip[k.I_ISO] = int(coeffs.isothermal)   # as the NumPy kernel: the V0/V form only if the whole batch is isothermal
         self.trace_cols = st["trace_cols"]
-        ip[k.I_CQPOS], ip[k.I_NQC] = st["cqpos"].ctypes.data, lay.copy_qpos.shape[1]
         self.trace = np.zeros((trace_rows, self.trace_cols)) if trace_rows else None
         ip[k.I_TRACE] = self.trace.ctypes.data if trace_rows else 0
-        ip[k.I_TCAP], ip[k.I_TCOLS] = trace_rows, self.trace_cols
-        self.ip, self.fp = ip, fp
+        ip[k.I_TCAP] = trace_rows
         self.data_address = data._address
 
     def unstable_in_chunk(self) -> np.ndarray:
@@ -165,28 +208,28 @@ class Plan:
 
 
 def strut_table(k: Any, c: StrutCoefficients, rest: np.ndarray) -> np.ndarray:
-    """(n, NSC) coefficient table of the compiled strut kernel: the same derived constants as
-    :class:`hps_mujoco.strut.StrutForceKernel` (so the same arithmetic), plus the limits the
-    recorder needs."""
-    t = np.zeros((c.n, k.NSC))
-    t[:, k.SC_KAVG] = (c.k_comp + c.k_reb) / 2
-    t[:, k.SC_KHALF] = (c.k_comp - c.k_reb) / 2
-    t[:, k.SC_LGAS] = rest - c.x_gas_lim
-    t[:, k.SC_LOFF] = c.v0 / c.a2 - rest
-    t[:, k.SC_LOADV] = c.static_load * c.v0 / c.a2
-    t[:, k.SC_V0A2] = c.v0 / c.a2
-    t[:, k.SC_R] = c.r
-    t[:, k.SC_LOAD] = c.static_load
-    t[:, k.SC_KGAS] = c.k_gas_lim
-    t[:, k.SC_LLO] = rest - c.x_comp
-    t[:, k.SC_LHI] = rest + c.x_ext
-    t[:, k.SC_KSTOP] = c.k_stop
-    t[:, k.SC_REST] = rest
-    t[:, k.SC_TCOMP], t[:, k.SC_TEXT] = c.travel_comp, c.travel_ext
-    t[:, k.SC_XCOMP], t[:, k.SC_XEXT], t[:, k.SC_XGAS] = c.x_comp, c.x_ext, c.x_gas_lim
+    """(NSC, n) coefficient table of the compiled strut kernel, one row per coefficient: the same
+    derived constants as :class:`hps_mujoco.strut.StrutForceKernel` (so the same arithmetic), plus
+    the limits the recorder needs."""
+    t = np.empty((k.NSC, c.n))
+    t[k.SC_KAVG] = (c.k_comp + c.k_reb) / 2
+    t[k.SC_KHALF] = (c.k_comp - c.k_reb) / 2
+    t[k.SC_LGAS] = rest - c.x_gas_lim
+    t[k.SC_LOFF] = c.v0 / c.a2 - rest
+    t[k.SC_LOADV] = c.static_load * c.v0 / c.a2
+    t[k.SC_V0A2] = c.v0 / c.a2
+    t[k.SC_R] = c.r
+    t[k.SC_LOAD] = c.static_load
+    t[k.SC_KGAS] = c.k_gas_lim
+    t[k.SC_LLO] = rest - c.x_comp
+    t[k.SC_LHI] = rest + c.x_ext
+    t[k.SC_KSTOP] = c.k_stop
+    t[k.SC_REST] = rest
+    t[k.SC_TCOMP], t[k.SC_TEXT] = c.travel_comp, c.travel_ext
+    t[k.SC_XCOMP], t[k.SC_XEXT], t[k.SC_XGAS] = c.x_comp, c.x_ext, c.x_gas_lim
     # the recorder's event bookkeeping runs only beyond the nearest limit on either side
-    t[:, k.SC_NEARHI] = np.minimum(np.minimum(c.travel_comp, c.x_comp), c.x_gas_lim)
-    t[:, k.SC_NEARLO] = -np.minimum(c.travel_ext, c.x_ext)
+    t[k.SC_NEARHI] = np.minimum(np.minimum(c.travel_comp, c.x_comp), c.x_gas_lim)
+    t[k.SC_NEARLO] = -np.minimum(c.travel_ext, c.x_ext)
     return t
 
 

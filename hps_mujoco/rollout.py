@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from .batch import BatchLayout, cached_batch, vehicle_unit
+from .memo import IdentityMemo, frozen
 from .model import check_integrator, check_timestep
 from .params import ParameterError, QuarterVehicleParams, StrutParams
 from .passive import Recorder, StrutHandler, callbacks, recording
@@ -190,13 +191,24 @@ class Prepared:
     hroad: Any
 
 
+_COEFFS, _INPUTS = IdentityMemo(), IdentityMemo()
+
+
 def _prepare(vehicles: list, struts: list, road: Any, s: RolloutSettings, road_mode: str, speed: float | None,
              hfield_spacing: float | None, road_delay: bool = True) -> Prepared:
     mode = ROAD_MODES[road_mode]
     hroad = mode.grid(road, s, speed, hfield_spacing, vehicle_unit(vehicles[0]))
     model, lay = cached_batch(tuple(vehicles), s.dt, s.integrator, road_mode, hroad)
-    coeffs = StrutCoefficients.from_params(strut_designs(struts, lay), lay.strut_load.reshape(-1))
-    inputs = mode.inputs(model, lay, road, s.n_steps, s.dt, speed, hroad, road_delay)
+    designs = strut_designs(struts, lay)
+    if all(map(frozen, designs)):     # the same designs again (robust scenarios, benchmark rounds)
+        coeffs = _COEFFS.get([lay, *designs], (), lambda: StrutCoefficients.from_params(designs, lay.strut_load.reshape(-1)))
+    else:
+        coeffs = StrutCoefficients.from_params(designs, lay.strut_load.reshape(-1))
+    build = lambda: mode.inputs(model, lay, road, s.n_steps, s.dt, speed, hroad, road_delay)  # noqa: E731
+    if frozen(road):                  # the same road at the same settings (every generation of a study)
+        inputs = _INPUTS.get((road, lay, hroad), (road_mode, s.n_steps, s.dt, speed, road_delay), build)
+    else:
+        inputs = build()
     unilateral = mode.unilateral(lay.units, lay.M)
     return Prepared(model, lay, coeffs, inputs, unilateral, hroad)
 
