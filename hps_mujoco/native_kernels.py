@@ -99,8 +99,11 @@ def _i64(typingctx, addr):
 # (``S_*``); the tables are separate arrays (or disjoint parts of one) and rows do not overlap, so
 # the promise holds. numba has no public option for it
 # (its ``noalias`` proposal, numba PR 9108, was not merged), hence the intrinsics.
-(S_G, S_SEAT, S_SF, S_SC, S_TP, S_NEED, S_CB, S_BA0, S_BA1, S_BA2, S_STA0, S_STA1, S_STA2, S_STAC, S_STAE,
+# S_MJ: MuJoCo's arrays the loops read (qacc, qpos, tendon lengths and rates; written only by
+# MuJoCo, between passes); S_RO: the plan's read-only tables (indices, coefficients, roads).
+(S_MJ, S_RO, S_SEAT, S_SF, S_NEED, S_CB, S_BA0, S_BA1, S_BA2, S_BAPOS, S_STA0, S_STA1, S_STA2, S_STAC, S_STAE,
  S_SEBAD, S_SEANY, S_TA0, S_TA1, S_TA2, S_TAMAX, S_TEAIR, S_TELIFT, S_TENOC, NSCOPE) = range(25)
+S_G = S_SC = S_TP = S_RO
 
 
 def _tag(mod, instr, k):
@@ -255,19 +258,16 @@ def _acc_part(ip, ka):
     qacc, sa = _f64(ip[I_QACC]), _f64(ip[I_SA])
     bdof, seat = _i64(ip[I_BDOF]), _f64(ip[I_SEAT])
     wa = ka >= ip[I_SETTLE]
-    # gathered first (body accelerations (D, n) after the seat's row of the scratch), so that the
-    # loop over the copies reads contiguous rows only and runs on SIMD lanes
-    ga = n + 2 * n * ip[I_K] + 2 * n * ip[I_M]
-    for j in range(D * n):
-        seat[ga + j] = qacc[bdof[j]]
-    a_g, a_ba, a_cb, a_sc = ip[I_SEAT], ip[I_BA], ip[I_CB], ip[I_SEATC]
+    # MuJoCo's arrays are read through their index tables with scoped loads: the loop over the
+    # copies runs on SIMD lanes (vector gathers)
+    a_q, a_dof, a_g, a_ba, a_cb, a_sc = ip[I_QACC], ip[I_BDOF], ip[I_SEAT], ip[I_BA], ip[I_CB], ip[I_SEATC]
     for r in range(D):              # body accelerations; the seat's as a sum over the body roles
         o = r * NBA * n
         first = r == 0
         for c in range(n):
-            av = _ldf(a_g, ga + r * n + c, S_G)
+            av = _ldf(a_q, _ldi(a_dof, r * n + c, S_RO), S_MJ)
             sv = 0.0 if first else _ldf(a_g, c, S_SEAT)
-            _stf(a_g, c, sv + _ldf(a_sc, r * n + c, S_SC) * av, S_SEAT)
+            _stf(a_g, c, sv + _ldf(a_sc, r * n + c, S_RO) * av, S_SEAT)
             _sti(a_cb, c, _ldi(a_cb, c, S_CB) | (0 if np.isfinite(av) else 1), S_CB)
             if wa:
                 _stats_nd(a_ba, o + c, n, av, S_BA0, S_BA1, S_BA2)
@@ -337,33 +337,26 @@ def _state_part(ip, ks):
     """The state part of sample ``ks``: body positions, strut strokes and events, tire loads."""
     n, K, M, D, T = ip[I_N], ip[I_K], ip[I_M], ip[I_D], ip[I_T]
     ns, nt = n * K, n * M
-    ten_len, ten_vel, qpos = _f64(ip[I_TENLEN]), _f64(ip[I_TENVEL]), _f64(ip[I_QPOS])
     ws = ks >= ip[I_SETTLE]
+    a_tl, a_tv = ip[I_TENLEN], ip[I_TENVEL]
     if ws:
         ip[I_COUNT] += 1
-        ba, bq = _f64(ip[I_BA]), _i64(ip[I_BQPOS])
+        a_q, a_bq, a_ba = ip[I_QPOS], ip[I_BQPOS], ip[I_BA]
         for r in range(D):
             o = (r * NBA + BA_POS2) * n
             for c in range(n):
-                pv = qpos[bq[r * n + c]]
-                ba[o + c] += pv * pv
+                pv = _ldf(a_q, _ldi(a_bq, r * n + c, S_RO), S_MJ)
+                _stf(a_ba, o + c, _ldf(a_ba, o + c, S_BAPOS) + pv * pv, S_BAPOS)
     # struts: strokes, the unstable flag, extremes; events only near a limit, or while a flag is up.
-    # The tendon lengths and rates are gathered first, so the loop over the struts reads contiguous
-    # rows only and runs on SIMD lanes (an indexed load has no bounds the vectoriser can check).
-    sten = _i64(ip[I_STEN])
-    g = _f64(ip[I_SEAT])        # scratch: seat (n), strut L and rate (n K each), tire L and road (n M each),
-    # body acc (n D), strut forces (n K)
-    gl, gv = n, n + ns
-    for i in range(ns):
-        t = sten[i]
-        g[gl + i] = ten_len[t]
-        g[gv + i] = ten_vel[t]
+    # Every table is read and written through scoped loads and stores (the tendon lengths and
+    # rates through their index table), so the loop runs on SIMD lanes.
     near = 0
-    a_g, a_sc, a_sta, a_se, a_need = ip[I_SEAT], ip[I_SC], ip[I_STA], ip[I_SE], ip[I_NEED]
+    a_st, a_sc, a_sta, a_se, a_need = ip[I_STEN], ip[I_SC], ip[I_STA], ip[I_SE], ip[I_NEED]
     for i in range(ns):
-        L = _ldf(a_g, gl + i, S_G)
-        Ld = _ldf(a_g, gv + i, S_G)
-        srs = L - _ldf(a_sc, SC_REST * ns + i, S_SC)
+        t = _ldi(a_st, i, S_RO)
+        L = _ldf(a_tl, t, S_MJ)
+        Ld = _ldf(a_tv, t, S_MJ)
+        srs = L - _ldf(a_sc, SC_REST * ns + i, S_RO)
         x = -srs
         bad = not (abs(x) < 0.5) or not (abs(Ld) < 10.0)
         _sti(a_se, i, _ldi(a_se, i, S_SEBAD) | (1 if bad else 0), S_SEBAD)          # SE_BAD is row 0
@@ -373,27 +366,22 @@ def _state_part(ip, ks):
         _stf(a_sta, STA_MAXE * ns + i, srs if srs > me else me, S_STAE)
         if ws:
             _stats_nd(a_sta, i, ns, srs, S_STA0, S_STA1, S_STA2)
-        nd = 1 if ((x > _ldf(a_sc, SC_NEARHI * ns + i, S_SC)) | (x < _ldf(a_sc, SC_NEARLO * ns + i, S_SC))
+        nd = 1 if ((x > _ldf(a_sc, SC_NEARHI * ns + i, S_RO)) | (x < _ldf(a_sc, SC_NEARLO * ns + i, S_RO))
                    | (_ldi(a_se, SE_ANY * ns + i, S_SEANY) != 0)) else 0
         _sti(a_need, i, nd, S_NEED)
         near += nd
     if near:
         _strut_events(ip, ns)
-    # tires: contact force, dynamic load, lift-offs (patch lengths and road heights gathered first)
-    tten, ridx, rz = _i64(ip[I_TTEN]), _i64(ip[I_RIDX]), _f64(ip[I_RZ])
+    # tires: contact force, dynamic load, lift-offs
     kk = min(ks, T - 1)
-    gt, gz = n + 2 * ns, n + 2 * ns + nt
+    a_tt, a_ri, a_rz, a_tp, a_ta, a_te = ip[I_TTEN], ip[I_RIDX], ip[I_RZ], ip[I_TP], ip[I_TA], ip[I_TE]
     for i in range(nt):
-        g[gt + i] = ten_len[tten[i]]
-        g[gz + i] = rz[ridx[i] * (T + 1) + kk]
-    a_tp, a_ta, a_te = ip[I_TP], ip[I_TA], ip[I_TE]
-    for i in range(nt):
-        zt = _ldf(a_g, gz + i, S_G)
-        kt = _ldf(a_tp, TP_K * nt + i, S_TP)
-        uni = _ldf(a_tp, TP_UNI * nt + i, S_TP) != 0.0
-        tire = kt * ((_ldf(a_tp, TP_L0 * nt + i, S_TP) + zt) - _ldf(a_g, gt + i, S_G))
+        zt = _ldf(a_rz, _ldi(a_ri, i, S_RO) * (T + 1) + kk, S_RO)
+        kt = _ldf(a_tp, TP_K * nt + i, S_RO)
+        uni = _ldf(a_tp, TP_UNI * nt + i, S_RO) != 0.0
+        tire = kt * ((_ldf(a_tp, TP_L0 * nt + i, S_RO) + zt) - _ldf(a_tl, _ldi(a_tt, i, S_RO), S_MJ))
         tire = 0.0 if (uni and tire < 0.0) else tire
-        dtl = tire - _ldf(a_tp, TP_STATIC * nt + i, S_TP)
+        dtl = tire - _ldf(a_tp, TP_STATIC * nt + i, S_RO)
         air = uni and tire <= 0.0
         was = _ldi(a_te, TE_AIR * nt + i, S_TEAIR)
         _sti(a_te, TE_LIFTS * nt + i, _ldi(a_te, TE_LIFTS * nt + i, S_TELIFT) + (1 if (air and was == 0) else 0), S_TELIFT)
@@ -448,52 +436,40 @@ def _trace_state(ip, ks):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _forces(ip, step, tau, gathered):
-    """The strut forces and the road inputs along the tires at t = step dt + tau (``gathered``: the
-    state part of this pass already gathered the strut lengths and rates into the scratch)."""
+def _forces(ip, step, tau):
+    """The strut forces and the road inputs along the tires at t = step dt + tau."""
     n, K, M, T = ip[I_N], ip[I_K], ip[I_M], ip[I_T]
     ns, nt = n * K, n * M
-    ten_len, ten_vel, qfrc = _f64(ip[I_TENLEN]), _f64(ip[I_TENVEL]), _f64(ip[I_QFRC])
+    qfrc = _f64(ip[I_QFRC])
+    g = _f64(ip[I_SEAT])             # scratch: seat accelerations (n), strut forces (n K), tire inputs (n M)
+    gf, gk = n, n + ns
+    a_g = ip[I_SEAT]
     if ip[I_STRUTS_ON] != 0:
-        g = _f64(ip[I_SEAT])
-        gl, gv, gf = n, n + ns, n + 2 * ns + 2 * nt + ip[I_D] * n
-        if not gathered:
-            sten = _i64(ip[I_STEN])
-            for i in range(ns):
-                t = sten[i]
-                g[gl + i] = ten_len[t]
-                g[gv + i] = ten_vel[t]
-        a_g, a_sc = ip[I_SEAT], ip[I_SC]
+        a_st, a_tl, a_tv, a_sc = ip[I_STEN], ip[I_TENLEN], ip[I_TENVEL], ip[I_SC]
         # two loops, so that the isothermal one (on SIMD lanes, no call) never evaluates the power
         # (one loop with the branch inside becomes a select: both sides for every strut)
         if ip[I_ISO] != 0:
             for i in range(ns):
-                f = strut_force(_ldf(a_g, gl + i, S_G), _ldf(a_g, gv + i, S_G), a_sc, i, ns, True)
-                _stf(a_g, gf + i, f, S_SF)
+                t = _ldi(a_st, i, S_RO)
+                _stf(a_g, gf + i, strut_force(_ldf(a_tl, t, S_MJ), _ldf(a_tv, t, S_MJ), a_sc, i, ns, True), S_SF)
         else:
             for i in range(ns):
-                f = strut_force(_ldf(a_g, gl + i, S_G), _ldf(a_g, gv + i, S_G), a_sc, i, ns, False)
-                _stf(a_g, gf + i, f, S_SF)
-    tten, tp = _i64(ip[I_TTEN]), _f64(ip[I_TP])
-    ridx, rz, rr = _i64(ip[I_RIDX]), _f64(ip[I_RZ]), _f64(ip[I_RRATE])
-    tw, tdof, tcoef = ip[I_TW], _i64(ip[I_TDOF]), _f64(ip[I_TCOEF])
+                t = _ldi(a_st, i, S_RO)
+                _stf(a_g, gf + i, strut_force(_ldf(a_tl, t, S_MJ), _ldf(a_tv, t, S_MJ), a_sc, i, ns, False), S_SF)
     kf = min(step, T - 1)
-    g = _f64(ip[I_SEAT])
-    gf = n + 2 * ns + 2 * nt + ip[I_D] * n
-    gk = gf + ns
+    a_tt, a_ri, a_rz, a_rr, a_tp, a_tl = ip[I_TTEN], ip[I_RIDX], ip[I_RZ], ip[I_RRATE], ip[I_TP], ip[I_TENLEN]
     for i in range(nt):          # the road input along the tire, interpolated inside the step
-        u = ridx[i]
-        kt = tp[TP_K * nt + i]
-        z = rz[u * (T + 1) + kf] + tau * rr[u * T + kf]
+        u = _ldi(a_ri, i, S_RO)
+        kt = _ldf(a_tp, TP_K * nt + i, S_RO)
+        z = _ldf(a_rz, u * (T + 1) + kf, S_RO) + tau * _ldf(a_rr, u * T + kf, S_RO)
         kz = kt * z
-        if tp[TP_UNI * nt + i] != 0.0:
-            cc = tp[TP_L0 * nt + i] - ten_len[tten[i]]
-            cc = cc + z
-            if cc < 0.0:
-                kz = kz - cc * kt
-        g[gk + i] = kz
-    # the forces are added after the tire loop: reading a strut force right after its SIMD store
-    # would stall on store-to-load forwarding (measured: 7.0 against 3.1 ns per candidate-step)
+        cc = _ldf(a_tp, TP_L0 * nt + i, S_RO) - _ldf(a_tl, _ldi(a_tt, i, S_RO), S_MJ)
+        cc = cc + z
+        lift = _ldf(a_tp, TP_UNI * nt + i, S_RO) != 0.0 and cc < 0.0
+        _stf(a_g, gk + i, kz - cc * kt if lift else kz, S_SF)
+    tw, tdof, tcoef = ip[I_TW], _i64(ip[I_TDOF]), _f64(ip[I_TCOEF])
+    # then added to qfrc_passive one element at a time (struts, then tires: the order of the NumPy
+    # reference; dofs repeat across the struts of a copy, so this part stays scalar)
     if ip[I_STRUTS_ON] != 0:
         sw, sdof, scoef = ip[I_SW], _i64(ip[I_SDOF]), _f64(ip[I_SCOEF])
         for i in range(ns):
@@ -511,7 +487,7 @@ def _pass(ip, ka, ks, step, forces, tau):
     if ks >= 0:
         _state_part(ip, ks)
     if forces:
-        _forces(ip, step, tau, ks >= 0)
+        _forces(ip, step, tau)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

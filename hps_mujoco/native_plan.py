@@ -68,7 +68,7 @@ def _static(k: Any, lay: BatchLayout) -> dict:
     nb = D * k.NBA * n
     acc_size = nb + k.NSA * n + k.NSTA * ns + k.NTA * nt
     scratch = acc_size                      # a sample's seat accelerations and gathered inputs
-    wz = scratch + n + 2 * ns + 2 * nt + D * n + ns + nt
+    wz = scratch + n + ns + nt
     ev = k.I_SIZE
     need = ev + n + k.NSE * ns + k.NTE * nt
     st["offsets"] = {
