@@ -151,10 +151,14 @@ class Stepper:
         self._rollout([self.model], [self.data], self._x0, nstep=rows, state=None, sensordata=None, skip_checks=True)
 
 
+_RESET_WARNINGS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                                          mujoco.mjtWarning.mjWARN_BADQVEL))
+
+
 def check_reset(data: mujoco.MjData) -> None:
     """Raise (after a chunk) if MuJoCo reset the data after a non-finite state."""
-    w = mujoco.mjtWarning
-    if any(data.warning[k].number for k in (w.mjWARN_BADQACC, w.mjWARN_BADQPOS, w.mjWARN_BADQVEL)):
+    stats = data.warning
+    if any(stats[k].number for k in _RESET_WARNINGS):
         raise RuntimeError("MuJoCo reset the simulation after a non-finite state; results are invalid")
 
 
@@ -197,8 +201,8 @@ def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], Non
             data.qvel[g.lay.drive_dof] = g.lay.hfield_road.speed
         rest = rest_lengths(g.model, g.lay)
         datas.append(data)
-        plans.append(Plan(_K, g.model, data, g.lay, g.coeffs, rest, g.inputs, g.unilateral, s.integrator,
-                          s.settle_step, s.dt, strut_callback, n_steps if traces else 0))
+        plans.append(Plan.for_data(_K, g.model, data, g.lay, g.coeffs, rest, g.inputs, g.unilateral, s.integrator,
+                                   s.settle_step, s.dt, strut_callback, n_steps if traces else 0))
     done = [0]
     total = n_steps * len(groups)
     lock = threading.Lock()

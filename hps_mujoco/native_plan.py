@@ -12,6 +12,7 @@ finished plan into the metric arrays of :class:`hps_mujoco.reduce.Reducer` and i
 from __future__ import annotations
 
 import threading
+import weakref
 from collections import OrderedDict
 from typing import Any
 
@@ -26,6 +27,7 @@ from .strut import StrutCoefficients
 
 _STATIC: "OrderedDict[int, tuple[BatchLayout, dict]]" = OrderedDict()
 _STATIC_LOCK = threading.Lock()
+_PLANS: "weakref.WeakKeyDictionary[mujoco.MjData, Plan]" = weakref.WeakKeyDictionary()   # a data's last plan
 
 
 def _static(k: Any, lay: BatchLayout) -> dict:
@@ -132,26 +134,24 @@ class Plan:
     def __init__(self, k: Any, model: mujoco.MjModel, data: mujoco.MjData, lay: BatchLayout,
                  coeffs: StrutCoefficients, rest: np.ndarray, road: RoadInputs, unilateral: np.ndarray,
                  integrator: str, settle_step: int, dt: float, strut_callback: bool, trace_rows: int) -> None:
+        self._allocate(k, data, lay)
+        self.configure(coeffs, rest, road, unilateral, integrator, settle_step, dt, strut_callback, trace_rows)
+
+    def _allocate(self, k: Any, data: mujoco.MjData, lay: BatchLayout) -> None:
+        """The plan's two private blocks and their views, for ``data`` of a batch laid out as ``lay``."""
         n, K, M = lay.n, lay.K, lay.M
         D = len(lay.body_dof)
         ns, nt = n * K, n * M
         self.n, self.K, self.M, self.D = n, K, M, D
         self.k = k
-        st = _static(k, lay)
-        keep = self._keep = [st]
-
-        def addr(a: np.ndarray) -> int:
-            a = np.ascontiguousarray(a)
-            keep.append(a)
-            return a.ctypes.data
-
+        st = self._st = _static(k, lay)
+        self.lay = lay                  # not the data: a pool maps a data to its plan (weakly)
         # two private blocks, carved into the arrays the callback writes (offsets in the layout cache)
         o = st["offsets"]
-        ints = _private((o["int_size"],), np.int64)
-        ints[:k.I_SIZE] = st["ip0"]                       # sizes and the layout's own array addresses
-        floats = _private((o["float_size"],))
-        floats[:o["acc_size"]] = st["acc0"]
+        ints = self._ints = _private((o["int_size"],), np.int64)
+        floats = self._floats = _private((o["float_size"],))
         ip = self.ip = ints[:k.I_SIZE]
+        ip[:] = st["ip0"]
         fb, ib = floats.ctypes.data, ints.ctypes.data
         for slot, off in o["float_slots"]:
             ip[slot] = fb + 8 * off
@@ -169,15 +169,36 @@ class Plan:
         self.strut_events = ev[n:n + k.NSE * ns].reshape(k.NSE, n, K)
         self.tire_events = ev[n + k.NSE * ns:].reshape(k.NTE, n, M)
         self.wz = floats[o["wz"]:o["wz"] + 8 * n].reshape(4, 2, n)
+        ip[k.I_TENLEN], ip[k.I_TENVEL] = data.ten_length.ctypes.data, data.ten_velocity.ctypes.data
+        ip[k.I_QFRC], ip[k.I_QACC] = data.qfrc_passive.ctypes.data, data.qacc.ctypes.data
+        ip[k.I_QPOS], ip[k.I_QVEL] = data.qpos.ctypes.data, data.qvel.ctypes.data     # MjData's own buffers
+        self.data_address = data._address
+
+    def configure(self, coeffs: StrutCoefficients, rest: np.ndarray, road: RoadInputs, unilateral: np.ndarray,
+                  integrator: str, settle_step: int, dt: float, strut_callback: bool, trace_rows: int) -> None:
+        """Set the plan up for one rollout of its data from the reset state: zeroed counters, events
+        and filter states, the accumulators' initial row, this batch's designs, road and settings."""
+        k, st, lay, ip = self.k, self._st, self.lay, self.ip
+        o = st["offsets"]
+        ints, floats = self._ints, self._floats
+        ints[k.I_SIZE:] = 0
+        floats[o["acc_size"]:] = 0.0
+        floats[:o["acc_size"]] = st["acc0"]
+        for slot in (k.I_CALLS, k.I_STEP, k.I_COUNT, k.I_PEND):
+            ip[slot] = 0
+        keep = self._keep = [st]
+
+        def addr(a: np.ndarray) -> int:
+            a = np.ascontiguousarray(a)
+            keep.append(a)
+            return a.ctypes.data
+
         fp = self.fp = np.zeros(k.F_SIZE)
         fp[k.F_DT] = dt
         ip[k.I_NSTAGE] = len(stage_fractions(integrator))
         ip[k.I_T] = road.rate.shape[1]
         ip[k.I_SETTLE] = settle_step
         ip[k.I_STRUTS_ON] = int(strut_callback)
-        ip[k.I_TENLEN], ip[k.I_TENVEL] = data.ten_length.ctypes.data, data.ten_velocity.ctypes.data
-        ip[k.I_QFRC], ip[k.I_QACC] = data.qfrc_passive.ctypes.data, data.qacc.ctypes.data
-        ip[k.I_QPOS], ip[k.I_QVEL] = data.qpos.ctypes.data, data.qvel.ctypes.data     # MjData's own buffers
         ip[k.I_SC] = addr(strut_table(k, coeffs, rest.reshape(-1)))
         self.tire_static = lay.tire_load           # N (n, M): the statics' loads, as the NumPy reducer divides by
         ip[k.I_TP] = _tire_table(k, st, lay, unilateral).ctypes.data
@@ -197,10 +218,23 @@ class Plan:
         self.trace = np.zeros((trace_rows, self.trace_cols)) if trace_rows else None
         ip[k.I_TRACE] = self.trace.ctypes.data if trace_rows else 0
         ip[k.I_TCAP] = trace_rows
-        self.data_address = data._address
+
+    @classmethod
+    def for_data(cls, k: Any, model: mujoco.MjModel, data: mujoco.MjData, lay: BatchLayout, *args: Any) -> "Plan":
+        """A plan configured with ``args`` (as :meth:`configure`) for ``data``: the one this data
+        had before, reconfigured, when it was made for the same layout (pooled data), else a new one."""
+        plan = _PLANS.get(data)
+        if plan is None or plan.lay is not lay or plan.k is not k:
+            plan = cls(k, model, data, lay, *args)
+            _PLANS[data] = plan
+        else:
+            plan.configure(*args)
+        return plan
 
     def unstable_in_chunk(self) -> np.ndarray:
         """Copies flagged unstable since the last call (n,) bool; clears the flags."""
+        if not (self.copy_bad.any() or self.strut_events[0].any()):
+            return np.zeros(self.n, dtype=bool)
         bad = (self.copy_bad != 0) | np.any(self.strut_events[0] != 0, axis=1)
         self.copy_bad[:] = 0
         self.strut_events[0] = 0
@@ -255,8 +289,12 @@ def results(plan: Plan, stable: np.ndarray, dt: float, dofs: tuple[str, ...]) ->
     count = int(plan.ip[k.I_COUNT])
     cnt = max(count, 1)
 
-    def nan(v: np.ndarray) -> np.ndarray:
-        return np.where(stable.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
+    if stable.all():               # the common case: nothing to mask, only copies of the plan's rows
+        def nan(v: np.ndarray) -> np.ndarray:
+            return np.array(v, dtype=float)
+    else:
+        def nan(v: np.ndarray) -> np.ndarray:
+            return np.where(stable.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
 
     out: dict = {"stable": stable.copy()}
     for r, role in enumerate(dofs):

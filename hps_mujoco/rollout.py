@@ -284,8 +284,10 @@ def check_warnings(data: mujoco.MjData) -> dict[str, int]:
     """MuJoCo's warnings of a finished rollout, name -> count (only those raised); raises if MuJoCo
     reset the simulation after a non-finite state (results would be invalid)."""
     w = mujoco.mjtWarning
-    if any(data.warning[k].number for k in (w.mjWARN_BADQACC, w.mjWARN_BADQPOS, w.mjWARN_BADQVEL)):
+    stats = data.warning
+    counts = [stats[i].number for i in range(int(w.mjNWARNING))]
+    if any(counts[int(k)] for k in (w.mjWARN_BADQACC, w.mjWARN_BADQPOS, w.mjWARN_BADQVEL)):
         raise RuntimeError("MuJoCo reset the simulation after a non-finite state; results are invalid")
-    return {w(i).name: int(data.warning[i].number) for i in range(int(w.mjNWARNING)) if data.warning[i].number}
+    return {w(i).name: int(c) for i, c in enumerate(counts) if c}
 
 

@@ -197,3 +197,18 @@ def test_pooled_data_gives_the_same_numbers_as_a_new_one():
     again = simulate_batch([NOMINAL, OPTIMUM], road, QuarterVehicleParams(), s, engine="native")
     for k, v in first.metrics.items():
         assert np.array_equal(v, again.metrics[k], equal_nan=True), k
+    # the same data (and its reused plan) with other designs, a trace and the end stops hit, then
+    # the first batch again: every counter, flag and filter state was reset
+    from hps_mujoco import native
+    rough = simulate_batch([STIFF, NOMINAL], BumpRoad(height=0.3, start_time=0.1), QuarterVehicleParams(), s,
+                           engine="native", traces=True)
+    assert rough.traces is not None
+    native._POOL.clear()
+    fresh = simulate_batch([STIFF, NOMINAL], BumpRoad(height=0.3, start_time=0.1), QuarterVehicleParams(), s,
+                           engine="native", traces=True)
+    for k, v in fresh.metrics.items():
+        assert np.array_equal(v, rough.metrics[k], equal_nan=True), k
+    assert np.array_equal(fresh.end_stop_hits, rough.end_stop_hits) and rough.end_stop_hits.any()
+    third = simulate_batch([NOMINAL, OPTIMUM], road, QuarterVehicleParams(), s, engine="native")
+    for k, v in first.metrics.items():
+        assert np.array_equal(v, third.metrics[k], equal_nan=True), k
