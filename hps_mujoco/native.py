@@ -24,7 +24,7 @@ import threading
 import time
 from collections import OrderedDict
 from contextlib import ExitStack, contextmanager
-from typing import Callable, Iterator
+from typing import Any, Callable, Iterator
 
 import mujoco
 import numpy as np
@@ -187,79 +187,92 @@ def run_group(model: mujoco.MjModel, lay: BatchLayout, plan: Plan, data: mujoco.
 
 
 def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], None] | None, strut_callback: bool,
-               info: dict):
-    """Run the prepared groups (:class:`hps_mujoco.rollout.Prepared`), one thread each; returns the
-    :class:`~hps_mujoco.rollout.BatchResult` of all their copies in order."""
-    from .results import TraceCollector, assemble, concat_results, concat_traces
-    from .rollout import check_warnings, freeze, rest_lengths
+               info: dict | Callable[[Any], dict]):
+    """Run the groups, one worker each, and return the :class:`~hps_mujoco.rollout.BatchResult` of all
+    their copies in order. A group is a :class:`hps_mujoco.rollout.Prepared` or a callable that
+    builds one; each worker prepares its group, runs it and reduces its results, so with several
+    threads one group's Python work overlaps the others' stepping (which releases the GIL). The
+    calling thread runs the first group itself. ``info``: a dict, or a callable of the first
+    prepared group giving one."""
     n_steps = s.n_steps
     chunk = max(1, min(int(s.chunk_steps), n_steps))
-    datas, plans = [], []
-    for g in groups:
-        data = acquire_data(g.model)
-        if g.lay.drive_dof is not None:
-            data.qvel[g.lay.drive_dof] = g.lay.hfield_road.speed
-        rest = rest_lengths(g.model, g.lay)
-        datas.append(data)
-        plans.append(Plan.for_data(_K, g.model, data, g.lay, g.coeffs, rest, g.inputs, g.unilateral, s.integrator,
-                                   s.settle_step, s.dt, strut_callback, n_steps if traces else 0))
-    done = [0]
     total = n_steps * len(groups)
+    done = [0]
     lock = threading.Lock()
+    outs: list = [None] * len(groups)
+    errors: list = []
 
     def on_chunk(rows: int) -> None:
         with lock:
             done[0] += rows
 
-    stables: list = [None] * len(groups)
-    errors: list = []
-    with registered(plans, datas):
-        if len(groups) == 1:
-            g = groups[0]
-            stables[0] = run_group(g.model, g.lay, plans[0], datas[0], n_steps, chunk, freeze,
-                                   (lambda r: progress(min(1.0, (on_chunk(r) or done[0]) / total))) if progress else None)
-        else:
-            def work(i: int) -> None:
-                g = groups[i]
-                try:
-                    stables[i] = run_group(g.model, g.lay, plans[i], datas[i], n_steps, chunk, freeze, on_chunk)
-                except BaseException as exc:     # re-raised in the calling thread
-                    errors.append(exc)
-            workers = [threading.Thread(target=work, args=(i,), daemon=True) for i in range(len(groups))]
-            for w in workers:
-                w.start()
-            while any(w.is_alive() for w in workers):
-                for w in workers:
-                    w.join(timeout=0.2)
-                if progress is not None:
-                    progress(min(1.0, done[0] / total))
-            if errors:
-                raise errors[0]
+    def report(rows: int) -> None:
+        on_chunk(rows)
+        if progress is not None:
+            progress(min(1.0, done[0] / total))
+
+    def work(i: int, chunk_done: Callable[[int], None]) -> None:
+        try:
+            g = groups[i]() if callable(groups[i]) else groups[i]
+            outs[i] = _run_one(g, s, n_steps, chunk, traces, strut_callback, chunk_done)
+        except BaseException as exc:     # re-raised in the calling thread
+            errors.append(exc)
+
+    workers = [threading.Thread(target=work, args=(i, on_chunk), daemon=True) for i in range(1, len(groups))]
+    for w in workers:
+        w.start()
+    work(0, report)
+    for w in workers:
+        while w.is_alive():
+            w.join(timeout=0.2)
+            if progress is not None:
+                progress(min(1.0, done[0] / total))
+    if errors:
+        raise errors[0]
+    from .results import assemble, concat_results, concat_traces
     warned: dict[str, int] = {}
-    for g, d in zip(groups, datas):
-        for name, count in check_warnings(d).items():
+    for o in outs:
+        for name, count in o[2].items():
             warned[name] = warned.get(name, 0) + count
-        release_data(g.model, d)
-    dofs = tuple(groups[0].lay.body_dof)
-    parts = [results(p, st, s.dt, dofs) for p, st in zip(plans, stables)]
-    tr = None
-    if traces:
-        pieces = []
-        for g, p in zip(groups, plans):
-            a = trace_arrays(p, n_steps)
-            col = TraceCollector(g.lay, g.coeffs, g.inputs)
-            acc = a["body"][..., 2]
-            seat = acc[..., 0].copy()
-            xy = np.array([u.seat_xy for u in g.lay.units])
-            if "pitch" in dofs:
-                seat -= xy[:, 0] * acc[..., dofs.index("pitch")]
-            if "roll" in dofs:
-                seat += xy[:, 1] * acc[..., dofs.index("roll")]
-            w = a["tire"]
-            col.add_arrays(a["body"][..., 0], a["body"][..., 1], acc, seat, a["strut"][..., 0], a["strut"][..., 1],
-                           w[..., 0], w[..., 1], w[..., 2], w[..., 3], w[..., 4], a["qpos"])
-            pieces.append(col.traces(s))
-        tr = concat_traces(pieces)
-    lay = groups[0].lay
-    return assemble(concat_results(parts), lay, s, {**info, "engine": "native", "threads": len(groups),
-                                                           "mujoco_warnings": warned}, tr)
+    g0 = outs[0][0]
+    tr = concat_traces([o[3] for o in outs]) if traces else None
+    info = info(g0) if callable(info) else info
+    return assemble(concat_results([o[1] for o in outs]), g0.lay, s, {**info, "engine": "native", "threads": len(groups),
+                                                                      "mujoco_warnings": warned}, tr)
+
+
+def _run_one(g: Any, s: Any, n_steps: int, chunk: int, traces: bool, strut_callback: bool,
+             on_chunk: Callable[[int], None]) -> tuple:
+    """Prepare, run and reduce one group: (group, metric arrays, MuJoCo warnings, traces or None)."""
+    from .rollout import check_warnings, freeze, rest_lengths
+    data = acquire_data(g.model)
+    if g.lay.drive_dof is not None:
+        data.qvel[g.lay.drive_dof] = g.lay.hfield_road.speed
+    plan = Plan.for_data(_K, g.model, data, g.lay, g.coeffs, rest_lengths(g.model, g.lay), g.inputs, g.unilateral,
+                         s.integrator, s.settle_step, s.dt, strut_callback, n_steps if traces else 0)
+    try:
+        with registered([plan], [data]):
+            stable = run_group(g.model, g.lay, plan, data, n_steps, chunk, freeze, on_chunk)
+        warned = check_warnings(data)
+    finally:
+        release_data(g.model, data)
+    dofs = tuple(g.lay.body_dof)
+    return g, results(plan, stable, s.dt, dofs), warned, (_traces(g, plan, s, n_steps, dofs) if traces else None)
+
+
+def _traces(g: Any, plan: Plan, s: Any, n_steps: int, dofs: tuple) -> Any:
+    """The :class:`~hps_mujoco.results.Traces` of one finished group."""
+    from .results import TraceCollector
+    a = trace_arrays(plan, n_steps)
+    col = TraceCollector(g.lay, g.coeffs, g.inputs)
+    acc = a["body"][..., 2]
+    seat = acc[..., 0].copy()
+    xy = np.array([u.seat_xy for u in g.lay.units])
+    if "pitch" in dofs:
+        seat -= xy[:, 0] * acc[..., dofs.index("pitch")]
+    if "roll" in dofs:
+        seat += xy[:, 1] * acc[..., dofs.index("roll")]
+    w = a["tire"]
+    col.add_arrays(a["body"][..., 0], a["body"][..., 1], acc, seat, a["strut"][..., 0], a["strut"][..., 1],
+                   w[..., 0], w[..., 1], w[..., 2], w[..., 3], w[..., 4], a["qpos"])
+    return col.traces(s)

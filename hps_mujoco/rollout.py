@@ -156,13 +156,15 @@ def simulate_batch(struts: Sequence[Any], road: Any, vehicle: Any = QuarterVehic
     threads = _check_threads(threads, n) if engine == "native" else 1
     if not road_delay and not mode.delays_optional:
         raise ParameterError(f"road_delay=False (in-phase inputs) does not exist in the {road_mode} road mode")
-    groups = [_prepare(list(vehicles[lo:hi]), list(struts[lo:hi]), road, s, road_mode, speed, hfield_spacing,
-                       road_delay) for lo, hi in _split(n, threads)]
-    info = _info(road, s.n_steps, n, road_mode, groups[0].hroad)
-    if engine == "native":
+    def prepare(lo: int, hi: int) -> Callable[[], Prepared]:
+        return lambda: _prepare(list(vehicles[lo:hi]), list(struts[lo:hi]), road, s, road_mode, speed, hfield_spacing,
+                                road_delay)
+    if engine == "native":            # each worker prepares its own group (overlapping the others' stepping)
         from .native import run_native
-        return run_native(groups, s, traces=traces, progress=progress, strut_callback=strut_callback, info=info)
-    g = groups[0]
+        return run_native([prepare(lo, hi) for lo, hi in _split(n, threads)], s, traces=traces, progress=progress,
+                          strut_callback=strut_callback, info=lambda g0: _info(road, s.n_steps, n, road_mode, g0.hroad))
+    g = prepare(0, n)()
+    info = _info(road, s.n_steps, n, road_mode, g.hroad)
     return _run_numpy(g.model, g.lay, g.coeffs, g.inputs, g.unilateral, s, traces, progress, strut_callback, info)
 
 
