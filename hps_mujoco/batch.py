@@ -22,6 +22,7 @@ their passive callbacks.
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any, Sequence
@@ -314,6 +315,7 @@ def _nq(model: mujoco.MjModel, j: int) -> int:
     return {mujoco.mjtJoint.mjJNT_FREE: 7, mujoco.mjtJoint.mjJNT_BALL: 4}.get(model.jnt_type[j], 1)
 
 
+_CACHE_LOCK = threading.RLock()
 _CACHE: "OrderedDict[tuple, tuple[mujoco.MjModel, BatchLayout]]" = OrderedDict()
 _CACHE_SIZE = 8
 
@@ -327,14 +329,15 @@ def cached_batch(vehicles: tuple, dt: float, integrator: str, road_mode: str = "
     same = ("x", v0, len(vehicles)) if all(v is v0 for v in vehicles) else tuple(vehicles)
     key = (same, float(dt), integrator, road_mode,
            None if hfield_road is None else (hfield_road.digest, hfield_road.ncol), headless)
-    hit = _CACHE.get(key)
-    if hit is None:
-        hit = build_batch(list(vehicles), dt, integrator, road_mode, hfield_road, headless=headless)
-        _CACHE[key] = hit
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    else:
-        _CACHE.move_to_end(key)
+    with _CACHE_LOCK:          # one build at a time: the native engine's workers prepare their groups at once
+        hit = _CACHE.get(key)
+        if hit is None:
+            hit = build_batch(list(vehicles), dt, integrator, road_mode, hfield_road, headless=headless)
+            _CACHE[key] = hit
+            while len(_CACHE) > _CACHE_SIZE:
+                _CACHE.popitem(last=False)
+        else:
+            _CACHE.move_to_end(key)
     return hit
 
 

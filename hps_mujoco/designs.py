@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -33,7 +32,7 @@ def strut_from_mm(d0_mm: float, dv1_mm: float, h0_mm: float, base: StrutParams =
     ParameterError naming the CLI field for non-positive values and the dataclass field otherwise."""
     d0, dv1, h0 = check_design_mm(d0_mm, dv1_mm, h0_mm, where)
     try:
-        return replace(base, orifice_diameter=d0 * 1e-3, valve_diameter=dv1 * 1e-3, gas_height=h0 * 1e-3)
+        return base.with_design(d0 * 1e-3, dv1 * 1e-3, h0 * 1e-3)
     except ParameterError as e:
         raise ParameterError(f"{where}{e}") from None
 

@@ -190,12 +190,16 @@ def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], Non
                info: dict | Callable[[Any], dict]):
     """Run the groups, one worker each, and return the :class:`~hps_mujoco.rollout.BatchResult` of all
     their copies in order. A group is a :class:`hps_mujoco.rollout.Prepared` or a callable that
-    builds one; each worker prepares its group, runs it and reduces its results, so with several
-    threads one group's Python work overlaps the others' stepping (which releases the GIL). The
-    calling thread runs the first group itself. ``info``: a dict, or a callable of the first
-    prepared group giving one."""
+    builds one (called here, before any group steps). Each worker sets its plan up, runs its group
+    and reduces its results, so with several threads one group's Python work overlaps the others'
+    stepping (which releases the GIL); the calling thread runs the first group itself. ``info``: a
+    dict, or a callable of the first prepared group giving one."""
     n_steps = s.n_steps
     chunk = max(1, min(int(s.chunk_steps), n_steps))
+    # every group is prepared before any steps: preparing may compile a model, and the binding's
+    # compile swaps the process-wide passive callback out and back (measured: a compile on one
+    # thread while another stepped left the stepping thread without its callback)
+    groups = [g() if callable(g) else g for g in groups]
     total = n_steps * len(groups)
     done = [0]
     lock = threading.Lock()
@@ -213,8 +217,7 @@ def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], Non
 
     def work(i: int, chunk_done: Callable[[int], None]) -> None:
         try:
-            g = groups[i]() if callable(groups[i]) else groups[i]
-            outs[i] = _run_one(g, s, n_steps, chunk, traces, strut_callback, chunk_done)
+            outs[i] = _run_one(groups[i], s, n_steps, chunk, traces, strut_callback, chunk_done)
         except BaseException as exc:     # re-raised in the calling thread
             errors.append(exc)
 

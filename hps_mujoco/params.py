@@ -110,9 +110,20 @@ class StrutParams:
         return self.gas_volume / self.rod_area
 
     def with_design(self, orifice_diameter: float, valve_diameter: float, gas_height: float) -> "StrutParams":
-        """Copy with the three design variables (d0, dv1, h0) replaced, m."""
-        return replace(self, orifice_diameter=orifice_diameter, valve_diameter=valve_diameter,
-                       gas_height=gas_height)
+        """Copy with the three design variables (d0, dv1, h0) replaced, m. Only those three are
+        checked (the same ranges as ``__post_init__``; the rest was checked when ``self`` was made):
+        an optimiser makes thousands of these per generation."""
+        if type(self) is not StrutParams:         # a subclass may check more: the full constructor
+            return replace(self, orifice_diameter=orifice_diameter, valve_diameter=valve_diameter,
+                           gas_height=gas_height)
+        o = "StrutParams"
+        _check_range(o, "orifice_diameter", orifice_diameter, 0.0, self.piston_diameter)
+        _check_range(o, "valve_diameter", valve_diameter, 0.0, self.piston_diameter)
+        _check_range(o, "gas_height", gas_height, 0.0, 5.0)
+        new = object.__new__(StrutParams)
+        new.__dict__.update(self.__dict__, orifice_diameter=orifice_diameter, valve_diameter=valve_diameter,
+                            gas_height=gas_height)
+        return new
 
     def design_mm(self) -> tuple[float, float, float]:
         """(d0, dv1, h0) in mm, the units of the paper's tables."""

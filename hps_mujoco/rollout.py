@@ -159,7 +159,7 @@ def simulate_batch(struts: Sequence[Any], road: Any, vehicle: Any = QuarterVehic
     def prepare(lo: int, hi: int) -> Callable[[], Prepared]:
         return lambda: _prepare(list(vehicles[lo:hi]), list(struts[lo:hi]), road, s, road_mode, speed, hfield_spacing,
                                 road_delay)
-    if engine == "native":            # each worker prepares its own group (overlapping the others' stepping)
+    if engine == "native":
         from .native import run_native
         return run_native([prepare(lo, hi) for lo, hi in _split(n, threads)], s, traces=traces, progress=progress,
                           strut_callback=strut_callback, info=lambda g0: _info(road, s.n_steps, n, road_mode, g0.hroad))
