@@ -212,3 +212,18 @@ def test_pooled_data_gives_the_same_numbers_as_a_new_one():
     third = simulate_batch([NOMINAL, OPTIMUM], road, QuarterVehicleParams(), s, engine="native")
     for k, v in first.metrics.items():
         assert np.array_equal(v, third.metrics[k], equal_nan=True), k
+
+
+def test_threads_on_models_not_yet_built_equal_one_thread():
+    """Groups of uneven size need models that are not cached yet: building them must not race the
+    stepping of another group (a compile swaps the process-wide passive callback out and back)."""
+    from dataclasses import replace
+    s = RolloutSettings(duration=0.4, settle=0.1, dt=1e-3, integrator="euler", chunk_steps=50)
+    road = BumpRoad(height=0.05, start_time=0.1)
+    for trial in range(3):
+        vehicle = replace(QuarterVehicleParams(), sprung_mass=QuarterVehicleParams().sprung_mass * (1.01 + 0.01 * trial))
+        struts = [NOMINAL, STIFF, OPTIMUM, NOMINAL, STIFF, OPTIMUM, NOMINAL][:5 + trial]
+        many = simulate_batch(struts, road, vehicle, s, engine="native", threads=3)
+        one = simulate_batch(struts, road, vehicle, s, engine="native", threads=1)
+        for k, v in one.metrics.items():
+            assert np.array_equal(v, many.metrics[k], equal_nan=True), (trial, k)
