@@ -18,9 +18,16 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 
+_FROZEN: dict = {}
+
+
 def frozen(obj: Any) -> bool:
-    """True for an instance of a frozen dataclass (safe to memoise by identity)."""
-    return dataclasses.is_dataclass(obj) and not isinstance(obj, type) and obj.__dataclass_params__.frozen
+    """True for an instance of a frozen dataclass (safe to memoise by identity); decided once per type."""
+    t = type(obj)
+    hit = _FROZEN.get(t)
+    if hit is None:
+        hit = _FROZEN[t] = dataclasses.is_dataclass(t) and t is not type and t.__dataclass_params__.frozen
+    return hit
 
 
 def read_only(result: Any) -> Any:
