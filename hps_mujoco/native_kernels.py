@@ -24,9 +24,11 @@ from __future__ import annotations
 
 import numpy as np
 import llvmlite.binding as llvm
-from llvmlite import ir
 from numba import carray, cfunc, njit, types
-from numba.extending import intrinsic
+
+from .native_ir import (S_BA0, S_BA1, S_BA2, S_BAPOS, S_CB, S_MJ, S_NEED, S_RO, S_SEANY, S_SEAT, S_SEBAD, S_SF,
+                        S_STA0, S_STA1, S_STA2, S_STAC, S_STAE, S_TA0, S_TA1, S_TA2, S_TAMAX, S_TEAIR, S_TELIFT,
+                        S_TENOC, _f64, _i64, _ldf, _ldi, _registry, _stf, _sti)
 
 MAX_DATA = 256                       # rows of the registry (MjData registered at once)
 # rows: data address, int plan, float plan, in use; the last row's first entry is the high-water
@@ -58,94 +60,6 @@ TA_SUM2, TA_LO, TA_HI, TA_MAXABS, NTA = range(5)
 (SE_BAD, SE_BEYOND, SE_STROKE, SE_INSTOP, SE_STOPS, SE_INGAS, SE_GAS, SE_ANY, NSE) = range(9)
 TE_AIR, TE_LIFTS, TE_NOCONTACT, NTE = range(4)
 FORCE_CLIP_N = 1e8
-
-
-@intrinsic
-def _registry(typingctx):
-    sig = types.CPointer(types.int64)()
-
-    def codegen(context, builder, signature, args):
-        mod = builder.module
-        gv = mod.globals.get("hps_native_registry")
-        if gv is None:
-            gv = ir.GlobalVariable(mod, ir.IntType(64), name="hps_native_registry")
-            gv.linkage = "external"
-        return builder.bitcast(gv, context.get_value_type(types.CPointer(types.int64)))
-    return sig, codegen
-
-
-@intrinsic
-def _f64(typingctx, addr):
-    sig = types.CPointer(types.float64)(types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.float64)))
-    return sig, codegen
-
-
-@intrinsic
-def _i64(typingctx, addr):
-    sig = types.CPointer(types.int64)(types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int64)))
-    return sig, codegen
-
-
-# Scoped no-alias loads and stores. The recorder's loops over struts and tires read and write
-# several tables through raw pointers; LLVM's vectoriser cannot bound their accesses, so by itself it
-# keeps those loops scalar. These loads and stores carry LLVM scoped-noalias metadata (what C's
-# ``restrict`` becomes): each table, and each row of a table a loop writes, has its own scope
-# (``S_*``); the tables are separate arrays (or disjoint parts of one) and rows do not overlap, so
-# the promise holds. numba has no public option for it
-# (its ``noalias`` proposal, numba PR 9108, was not merged), hence the intrinsics.
-# S_MJ: MuJoCo's arrays the loops read (qacc, qpos, tendon lengths and rates; written only by
-# MuJoCo, between passes); S_RO: the plan's read-only tables (indices, coefficients, roads).
-(S_MJ, S_RO, S_SEAT, S_SF, S_NEED, S_CB, S_BA0, S_BA1, S_BA2, S_BAPOS, S_STA0, S_STA1, S_STA2, S_STAC, S_STAE,
- S_SEBAD, S_SEANY, S_TA0, S_TA1, S_TA2, S_TAMAX, S_TEAIR, S_TELIFT, S_TENOC, NSCOPE) = range(25)
-S_G = S_SC = S_TP = S_RO
-
-
-def _tag(mod, instr, k):
-    dom = mod.add_metadata([ir.MetaDataString(mod, "hps.native.tables")])
-    scopes = [mod.add_metadata([ir.MetaDataString(mod, f"hps.native.table{j}"), dom]) for j in range(NSCOPE)]
-    instr.set_metadata("alias.scope", mod.add_metadata([scopes[k]]))
-    instr.set_metadata("noalias", mod.add_metadata([scopes[j] for j in range(NSCOPE) if j != k]))
-
-
-def _load_intrinsic(ty, llty):
-    @intrinsic
-    def load(typingctx, addr, idx, scope):
-        if not isinstance(scope, types.IntegerLiteral):
-            return None
-
-        def codegen(context, builder, signature, args):
-            ptr = builder.inttoptr(args[0], ir.PointerType(llty))
-            v = builder.load(builder.gep(ptr, [args[1]], inbounds=True))
-            _tag(builder.module, v, signature.args[2].literal_value)
-            return v
-        return ty(types.int64, types.int64, scope), codegen
-    return load
-
-
-def _store_intrinsic(ty, llty):
-    @intrinsic
-    def store(typingctx, addr, idx, val, scope):
-        if not isinstance(scope, types.IntegerLiteral):
-            return None
-
-        def codegen(context, builder, signature, args):
-            ptr = builder.inttoptr(args[0], ir.PointerType(llty))
-            val = context.cast(builder, args[2], signature.args[2], ty)
-            _tag(builder.module, builder.store(val, builder.gep(ptr, [args[1]], inbounds=True)),
-                 signature.args[3].literal_value)
-            return context.get_dummy_value()
-        return types.void(types.int64, types.int64, val, scope), codegen
-    return store
-
-
-_ldf, _stf = _load_intrinsic(types.float64, ir.DoubleType()), _store_intrinsic(types.float64, ir.DoubleType())
-_ldi, _sti = _load_intrinsic(types.int64, ir.IntType(64)), _store_intrinsic(types.int64, ir.IntType(64))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -187,17 +101,17 @@ def strut_force(L, Ld, sc, i, ns, iso):
     """Extension force N of strut ``i`` (coefficient table at address ``sc``, ``ns`` struts), at
     length L m and rate Ld m/s (``iso``: the isothermal V0/V form): the operations of
     :meth:`hps_mujoco.strut.StrutForceKernel.from_length` in the same order, then the force clip."""
-    f = Ld * (Ld * _ldf(sc, SC_KHALF * ns + i, S_SC) - abs(Ld) * _ldf(sc, SC_KAVG * ns + i, S_SC))
-    u = max(L, _ldf(sc, SC_LGAS * ns + i, S_SC))
-    t = u + _ldf(sc, SC_LOFF * ns + i, S_SC)
+    f = Ld * (Ld * _ldf(sc, SC_KHALF * ns + i, S_RO) - abs(Ld) * _ldf(sc, SC_KAVG * ns + i, S_RO))
+    u = max(L, _ldf(sc, SC_LGAS * ns + i, S_RO))
+    t = u + _ldf(sc, SC_LOFF * ns + i, S_RO)
     if iso:
-        t = _ldf(sc, SC_LOADV * ns + i, S_SC) / t
+        t = _ldf(sc, SC_LOADV * ns + i, S_RO) / t
     else:
-        t = (_ldf(sc, SC_V0A2 * ns + i, S_SC) / t) ** _ldf(sc, SC_R * ns + i, S_SC) * _ldf(sc, SC_LOAD * ns + i, S_SC)
+        t = (_ldf(sc, SC_V0A2 * ns + i, S_RO) / t) ** _ldf(sc, SC_R * ns + i, S_RO) * _ldf(sc, SC_LOAD * ns + i, S_RO)
     f = f + t
-    f = f + (u - L) * _ldf(sc, SC_KGAS * ns + i, S_SC)
-    kstop = _ldf(sc, SC_KSTOP * ns + i, S_SC)
-    stop = max(min(L, _ldf(sc, SC_LHI * ns + i, S_SC)), _ldf(sc, SC_LLO * ns + i, S_SC))
+    f = f + (u - L) * _ldf(sc, SC_KGAS * ns + i, S_RO)
+    kstop = _ldf(sc, SC_KSTOP * ns + i, S_RO)
+    stop = max(min(L, _ldf(sc, SC_LHI * ns + i, S_RO)), _ldf(sc, SC_LLO * ns + i, S_RO))
     f = f + (stop - L) * kstop if kstop > 0.0 else f
     return max(min(f, FORCE_CLIP_N), -FORCE_CLIP_N)
 

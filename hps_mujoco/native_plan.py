@@ -2,10 +2,13 @@
 
 A plan is an int64 and a float64 array whose slots (the ``I_*`` and ``F_*`` indices of
 :mod:`hps_mujoco.native_kernels`) hold sizes, counters and the addresses of every array the
-callback uses; the plan keeps those arrays alive. What depends only on the batch layout (tendon and
-dof indices, wrap coefficients, seat coefficients, the accumulators' initial row) is built once per
-layout and cached (:func:`_static`); per call only the strut table, the tire table, the road inputs,
-the accumulators and the trace buffer are new. :func:`results` and :func:`trace_arrays` turn a
+callback uses; the plan keeps those arrays alive. Every table is struct-of-arrays (one row per
+quantity, the elements contiguous), the layout the kernel's SIMD loops read. What depends only on
+the batch layout (tendon and dof indices, wrap coefficients, seat coefficients, the accumulators'
+initial row, the int plan's template, the tire table) is built once per layout and cached
+(:func:`_static`); the arrays the callback writes are carved from two private blocks, and a pooled
+``MjData`` keeps its plan, reset and reconfigured per call (:meth:`Plan.for_data`), so a call only
+builds its strut table and points at its road. :func:`results` and :func:`trace_arrays` turn a
 finished plan into the metric arrays of :class:`hps_mujoco.reduce.Reducer` and into trace arrays.
 """
 

@@ -216,8 +216,39 @@ def reference_front(name: str) -> np.ndarray | None:
                 H[:, M - 1] = 1.0 - x1 * np.cos(5.0 * np.pi * x1) ** 2
         else:  # wfg4-9: concave
             H = _sphere_from_params(X)
-        return _nondominated(H * S)
+        front = _nondominated(H * S)
+        if base == "wfg2" and M == 2:
+            front = _wfg2_front2().copy()
+        return front
     return None
+
+
+@lru_cache(maxsize=1)
+def _wfg2_front2() -> np.ndarray:
+    """The two-objective WFG2 front (computed once: the dense check below takes about a second)."""
+    X = _grid(2, 5001)
+    H = np.column_stack([1.0 - np.cos(0.5 * np.pi * X[:, 0]), 1.0 - X[:, 0] * np.cos(5.0 * np.pi * X[:, 0]) ** 2])
+    S = np.array([2.0, 4.0])
+    front = _wfg2_on_front(_nondominated(H * S), S)
+    front.flags.writeable = False
+    return front
+
+
+def _wfg2_on_front(front: np.ndarray, S: np.ndarray, n_dense: int = 10_000_001) -> np.ndarray:
+    """Drop the points of a sampled two-objective WFG2 front that the continuous front dominates.
+
+    Along x1 the first objective rises, so a point is on the front only if its second objective is
+    below every value before it. A grid of 5,001 points keeps a few points just past the front's
+    disconnections that a point between two grid nodes dominates (seen: 1 in 2 of 60 random samples
+    of the true Pareto set); the running minimum over 10^7 nodes (a step of 1e-7, under 1e-6 in the
+    objectives) removes them."""
+    x = np.linspace(0.0, 1.0, n_dense)
+    f1 = S[0] * (1.0 - np.cos(0.5 * np.pi * x))
+    f2 = S[1] * (1.0 - x * np.cos(5.0 * np.pi * x) ** 2)
+    before = np.concatenate([[np.inf], np.minimum.accumulate(f2)[:-1]])   # min of f2 at smaller x1
+    i = np.searchsorted(f1, front[:, 0], side="left")                      # dense nodes with smaller f1
+    best = before[np.minimum(i, n_dense - 1)]
+    return front[front[:, 1] <= best + 1e-12]
 
 
 def _bounds(front: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

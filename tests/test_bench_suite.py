@@ -16,14 +16,11 @@ def test_reference_front_is_nondominated_and_on_the_front(name: str) -> None:
     assert front is not None and len(front) >= 500
     assert len(bs._nondominated(front)) == len(front)
     problem = bs.make_problem(name)
-    # points of the true Pareto set evaluated by pymoo never dominate the analytic front
-    if name.startswith("wfg"):
-        np.random.seed(0)          # pymoo samples the WFG Pareto set from NumPy's global generator
-        X = problem._calc_pareto_set_interior(200)
-    else:
-        X = problem.pareto_set(200) if hasattr(problem, "pareto_set") else None
-        if X is None or not np.size(X):
-            return
+    # points of the true Pareto set evaluated by pymoo never dominate the analytic front (pymoo
+    # draws its WFG Pareto-set sample from an unseeded generator: every run checks another sample)
+    X = problem.pareto_set(200) if hasattr(problem, "pareto_set") else None
+    if X is None or not np.size(X):
+        return
     F = problem.evaluate(np.atleast_2d(X), return_values_of=["F"])
     dominated = [np.any(np.all(F <= r - 1e-6, axis=1) & np.any(F < r - 1e-6, axis=1)) for r in front]
     assert not any(dominated)
