@@ -151,20 +151,10 @@ class Stepper:
         self._rollout([self.model], [self.data], self._x0, nstep=rows, state=None, sensordata=None, skip_checks=True)
 
 
-_RESET_WARNINGS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                                          mujoco.mjtWarning.mjWARN_BADQVEL))
-
-
-def check_reset(data: mujoco.MjData) -> None:
-    """Raise (after a chunk) if MuJoCo reset the data after a non-finite state."""
-    stats = data.warning
-    if any(stats[k].number for k in _RESET_WARNINGS):
-        raise RuntimeError("MuJoCo reset the simulation after a non-finite state; results are invalid")
-
-
 def run_group(model: mujoco.MjModel, lay: BatchLayout, plan: Plan, data: mujoco.MjData, n_steps: int, chunk: int,
               freeze: Callable, on_chunk: Callable[[int], None] | None = None) -> np.ndarray:
     """Step one group to the end in chunks; returns its stability flags (n,) bool."""
+    from .rollout import check_reset
     stable = np.ones(lay.n, dtype=bool)
     stepper = Stepper(model, data, chunk)
     k0 = 0
@@ -187,19 +177,15 @@ def run_group(model: mujoco.MjModel, lay: BatchLayout, plan: Plan, data: mujoco.
 
 
 def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], None] | None, strut_callback: bool,
-               info: dict | Callable[[Any], dict]):
-    """Run the groups, one worker each, and return the :class:`~hps_mujoco.rollout.BatchResult` of all
-    their copies in order. A group is a :class:`hps_mujoco.rollout.Prepared` or a callable that
-    builds one (called here, before any group steps). Each worker sets its plan up, runs its group
-    and reduces its results, so with several threads one group's Python work overlaps the others'
-    stepping (which releases the GIL); the calling thread runs the first group itself. ``info``: a
-    dict, or a callable of the first prepared group giving one."""
+               info: dict):
+    """Run the prepared groups (:class:`hps_mujoco.rollout.Prepared`), one worker each, and return the
+    :class:`~hps_mujoco.rollout.BatchResult` of all their copies in order. Each worker sets its plan
+    up, runs its group and reduces its results, so with several threads one group's Python work
+    overlaps the others' stepping (which releases the GIL); the calling thread runs the first group
+    itself. The groups must be prepared before the call: preparing may compile a model, which must
+    not happen while another group steps (see :func:`hps_mujoco.rollout.simulate_batch`)."""
     n_steps = s.n_steps
     chunk = max(1, min(int(s.chunk_steps), n_steps))
-    # every group is prepared before any steps: preparing may compile a model, and the binding's
-    # compile swaps the process-wide passive callback out and back (measured: a compile on one
-    # thread while another stepped left the stepping thread without its callback)
-    groups = [g() if callable(g) else g for g in groups]
     total = n_steps * len(groups)
     done = [0]
     lock = threading.Lock()
@@ -239,7 +225,6 @@ def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], Non
             warned[name] = warned.get(name, 0) + count
     g0 = outs[0][0]
     tr = concat_traces([o[3] for o in outs]) if traces else None
-    info = info(g0) if callable(info) else info
     return assemble(concat_results([o[1] for o in outs]), g0.lay, s, {**info, "engine": "native", "threads": len(groups),
                                                                       "mujoco_warnings": warned}, tr)
 

@@ -41,7 +41,7 @@ llvm.add_symbol("hps_native_registry", REGISTRY.ctypes.data)
  I_TENLEN, I_TENVEL, I_QFRC, I_QACC, I_QPOS, I_QVEL,
  I_STEN, I_TTEN, I_SW, I_SDOF, I_SCOEF, I_TW, I_TDOF, I_TCOEF,
  I_SC, I_TP, I_RIDX, I_RZ, I_RRATE, I_BDOF, I_BQPOS, I_SEATC,
- I_BA, I_SA, I_STA, I_TA, I_CB, I_SE, I_TE, I_COUNT, I_SEAT, I_NEED,
+ I_BA, I_SA, I_STA, I_TA, I_CB, I_SE, I_TE, I_COUNT, I_SCRATCH, I_NEED,
  I_WKS, I_WKSOS, I_WKZ, I_TRACE, I_TCAP, I_TCOLS, I_STOPS_AT_TRAVEL,
  I_CQPOS, I_NQC, I_PEND, I_ISO, I_SIZE) = range(54)
 # float64 plan
@@ -170,11 +170,11 @@ def _acc_part(ip, ka):
     """The acceleration part of sample ``ka``: body and seat accelerations, the Wk weighting."""
     n, D = ip[I_N], ip[I_D]
     qacc, sa = _f64(ip[I_QACC]), _f64(ip[I_SA])
-    bdof, seat = _i64(ip[I_BDOF]), _f64(ip[I_SEAT])
+    bdof, seat = _i64(ip[I_BDOF]), _f64(ip[I_SCRATCH])
     wa = ka >= ip[I_SETTLE]
     # MuJoCo's arrays are read through their index tables with scoped loads: the loop over the
     # copies runs on SIMD lanes (vector gathers)
-    a_q, a_dof, a_g, a_ba, a_cb, a_sc = ip[I_QACC], ip[I_BDOF], ip[I_SEAT], ip[I_BA], ip[I_CB], ip[I_SEATC]
+    a_q, a_dof, a_g, a_ba, a_cb, a_sc = ip[I_QACC], ip[I_BDOF], ip[I_SCRATCH], ip[I_BA], ip[I_CB], ip[I_SEATC]
     for r in range(D):              # body accelerations; the seat's as a sum over the body roles
         o = r * NBA * n
         first = r == 0
@@ -355,9 +355,9 @@ def _forces(ip, step, tau):
     n, K, M, T = ip[I_N], ip[I_K], ip[I_M], ip[I_T]
     ns, nt = n * K, n * M
     qfrc = _f64(ip[I_QFRC])
-    g = _f64(ip[I_SEAT])             # scratch: seat accelerations (n), strut forces (n K), tire inputs (n M)
+    g = _f64(ip[I_SCRATCH])             # scratch: seat accelerations (n), strut forces (n K), tire inputs (n M)
     gf, gk = n, n + ns
-    a_g = ip[I_SEAT]
+    a_g = ip[I_SCRATCH]
     if ip[I_STRUTS_ON] != 0:
         a_st, a_tl, a_tv, a_sc = ip[I_STEN], ip[I_TENLEN], ip[I_TENVEL], ip[I_SC]
         # two loops, so that the isothermal one (on SIMD lanes, no call) never evaluates the power

@@ -79,7 +79,7 @@ def _static(k: Any, lay: BatchLayout) -> dict:
     st["offsets"] = {
         "acc_size": acc_size, "wz": wz, "float_size": wz + 8 * n, "int_size": need + ns,
         "float_slots": ((k.I_BA, 0), (k.I_SA, nb), (k.I_STA, nb + k.NSA * n), (k.I_TA, nb + k.NSA * n + k.NSTA * ns),
-                        (k.I_SEAT, scratch), (k.I_WKZ, wz)),
+                        (k.I_SCRATCH, scratch), (k.I_WKZ, wz)),
         "int_slots": ((k.I_CB, ev), (k.I_SE, ev + n), (k.I_TE, ev + n + k.NSE * ns), (k.I_NEED, need))}
     st["tire_tables"] = {}
     for a in st.values():

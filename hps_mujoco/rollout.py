@@ -156,15 +156,16 @@ def simulate_batch(struts: Sequence[Any], road: Any, vehicle: Any = QuarterVehic
     threads = _check_threads(threads, n) if engine == "native" else 1
     if not road_delay and not mode.delays_optional:
         raise ParameterError(f"road_delay=False (in-phase inputs) does not exist in the {road_mode} road mode")
-    def prepare(lo: int, hi: int) -> Callable[[], Prepared]:
-        return lambda: _prepare(list(vehicles[lo:hi]), list(struts[lo:hi]), road, s, road_mode, speed, hfield_spacing,
-                                road_delay)
+    # every group is prepared before any steps: preparing may compile a model, and the binding's
+    # compile swaps the process-wide passive callback out and back (measured: a compile on one
+    # thread while another stepped left the stepping thread without its callback)
+    groups = [_prepare(list(vehicles[lo:hi]), list(struts[lo:hi]), road, s, road_mode, speed, hfield_spacing,
+                       road_delay) for lo, hi in _split(n, threads)]
+    info = _info(road, s.n_steps, n, road_mode, groups[0].hroad)
     if engine == "native":
         from .native import run_native
-        return run_native([prepare(lo, hi) for lo, hi in _split(n, threads)], s, traces=traces, progress=progress,
-                          strut_callback=strut_callback, info=lambda g0: _info(road, s.n_steps, n, road_mode, g0.hroad))
-    g = prepare(0, n)()
-    info = _info(road, s.n_steps, n, road_mode, g.hroad)
+        return run_native(groups, s, traces=traces, progress=progress, strut_callback=strut_callback, info=info)
+    g = groups[0]
     return _run_numpy(g.model, g.lay, g.coeffs, g.inputs, g.unilateral, s, traces, progress, strut_callback, info)
 
 
@@ -282,14 +283,24 @@ def _run_numpy(model: mujoco.MjModel, lay: BatchLayout, coeffs: StrutCoefficient
     return assemble(reducer.results(), lay, s, info, collect.traces(s) if collect is not None else None)
 
 
+_RESET_WARNINGS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                                          mujoco.mjtWarning.mjWARN_BADQVEL))
+
+
+def check_reset(data: mujoco.MjData) -> None:
+    """Raise if MuJoCo reset the simulation after a non-finite state (results would be invalid)."""
+    stats = data.warning
+    if any(stats[k].number for k in _RESET_WARNINGS):
+        raise RuntimeError("MuJoCo reset the simulation after a non-finite state; results are invalid")
+
+
 def check_warnings(data: mujoco.MjData) -> dict[str, int]:
     """MuJoCo's warnings of a finished rollout, name -> count (only those raised); raises if MuJoCo
-    reset the simulation after a non-finite state (results would be invalid)."""
+    reset the simulation after a non-finite state (:func:`check_reset`)."""
+    check_reset(data)
     w = mujoco.mjtWarning
     stats = data.warning
     counts = [stats[i].number for i in range(int(w.mjNWARNING))]
-    if any(counts[int(k)] for k in (w.mjWARN_BADQACC, w.mjWARN_BADQPOS, w.mjWARN_BADQVEL)):
-        raise RuntimeError("MuJoCo reset the simulation after a non-finite state; results are invalid")
     return {w(i).name: int(c) for i, c in enumerate(counts) if c}
 
 
