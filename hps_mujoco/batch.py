@@ -305,10 +305,12 @@ def _layout(model: mujoco.MjModel, n: int, units: tuple[VehicleUnit, ...], road_
 
 
 def _rest_lengths(model: mujoco.MjModel, strut_tendons: np.ndarray) -> np.ndarray:
-    """Strut lengths m at static equilibrium (qpos = 0), (n, K)."""
+    """Strut lengths m at static equilibrium (qpos = 0), (n, K), read-only (layouts are shared)."""
     data = mujoco.MjData(model)
     mujoco.mj_fwdPosition(model, data)    # tendon lengths only: no passive stage, no callback
-    return data.ten_length[strut_tendons].copy()
+    rest = data.ten_length[strut_tendons].copy()
+    rest.flags.writeable = False
+    return rest
 
 
 def _nq(model: mujoco.MjModel, j: int) -> int:

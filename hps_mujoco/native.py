@@ -28,8 +28,10 @@ from typing import Any, Callable, Iterator
 
 import mujoco
 import numpy as np
+from mujoco import rollout as mj_rollout
 
 from .batch import BatchLayout
+from .mjdata import check_reset, check_warnings, freeze
 from .native_plan import Plan, results, trace_arrays
 from .passive import callbacks
 
@@ -47,8 +49,9 @@ def available() -> tuple[bool, str]:
         if _K is None and _ERROR is None:
             t0 = time.perf_counter()
             try:
-                from . import native_kernels as k
+                from . import native_kernels as k, native_metrics
                 k.passive_cb.ctypes, k.flush(0)      # compile (or load from the disk cache)
+                native_metrics.metric_rows.compile("(int64, bool[::1], bool, float64, float64[::1], float64[::1], int64[::1])")
                 _K = k
                 FIRST_COMPILE_S = time.perf_counter() - t0
             except Exception as exc:      # ImportError, numba/LLVM errors: any reason means "use NumPy"
@@ -138,8 +141,7 @@ class Stepper:
     last step, as after ``mj_step``. ``chunk`` is unused (kept for callers that size buffers)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, chunk: int = 0) -> None:
-        from mujoco import rollout
-        self._rollout = rollout.rollout
+        self._rollout = mj_rollout.rollout
         self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         self.model, self.data = model, data
         self._x0 = np.empty((1, mujoco.mj_stateSize(model, self._spec)))
@@ -154,7 +156,6 @@ class Stepper:
 def run_group(model: mujoco.MjModel, lay: BatchLayout, plan: Plan, data: mujoco.MjData, n_steps: int, chunk: int,
               freeze: Callable, on_chunk: Callable[[int], None] | None = None) -> np.ndarray:
     """Step one group to the end in chunks; returns its stability flags (n,) bool."""
-    from .rollout import check_reset
     stable = np.ones(lay.n, dtype=bool)
     stepper = Stepper(model, data, chunk)
     k0 = 0
@@ -163,7 +164,7 @@ def run_group(model: mujoco.MjModel, lay: BatchLayout, plan: Plan, data: mujoco.
         stepper(rows)
         _K.flush(plan.data_address)
         k0 += rows
-        check_reset(data)
+        check_reset(plan.warn)
         if int(plan.ip[_K.I_STEP]) != k0:
             raise RuntimeError(f"the native recorder saw {int(plan.ip[_K.I_STEP])} of {k0} steps")
         bad = plan.unstable_in_chunk()
@@ -232,16 +233,15 @@ def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], Non
 def _run_one(g: Any, s: Any, n_steps: int, chunk: int, traces: bool, strut_callback: bool,
              on_chunk: Callable[[int], None]) -> tuple:
     """Prepare, run and reduce one group: (group, metric arrays, MuJoCo warnings, traces or None)."""
-    from .rollout import check_warnings, freeze, rest_lengths
     data = acquire_data(g.model)
     if g.lay.drive_dof is not None:
         data.qvel[g.lay.drive_dof] = g.lay.hfield_road.speed
-    plan = Plan.for_data(_K, g.model, data, g.lay, g.coeffs, rest_lengths(g.model, g.lay), g.inputs, g.unilateral,
+    plan = Plan.for_data(_K, g.model, data, g.lay, g.coeffs, g.lay.strut_rest, g.inputs, g.unilateral,
                          s.integrator, s.settle_step, s.dt, strut_callback, n_steps if traces else 0)
     try:
         with registered([plan], [data]):
             stable = run_group(g.model, g.lay, plan, data, n_steps, chunk, freeze, on_chunk)
-        warned = check_warnings(data)
+        warned = check_warnings(plan.warn)
     finally:
         release_data(g.model, data)
     dofs = tuple(g.lay.body_dof)

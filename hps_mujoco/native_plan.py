@@ -24,6 +24,8 @@ import numpy as np
 
 from .batch import BatchLayout
 from .comfort import WK_MAX_SAMPLE_RATE, WK_MIN_SAMPLE_RATE, wk_sos
+from .memo import IdentityMemo
+from .mjdata import warning_counts
 from .passive import stage_fractions
 from .road_inputs import RoadInputs
 from .strut import StrutCoefficients
@@ -57,6 +59,7 @@ def _static(k: Any, lay: BatchLayout) -> dict:
     st["seatc"] = np.stack([np.ones(n) if r == "heave" else (-seat[:, 0] if r == "pitch" else seat[:, 1])
                             for r in lay.body_dof]).reshape(-1)
     st["cqpos"] = lay.copy_qpos.reshape(-1).astype(np.int64)
+    st["tire_static"] = np.ascontiguousarray(lay.tire_load, dtype=float).reshape(-1)   # N: the statics' loads
     st["acc0"] = _initial_accumulators(k, n, K, M, D)
     st["trace_cols"] = 3 * n * D + 2 * n * K + 5 * n * M + lay.copy_qpos.size
     ns, nt = n * K, n * M
@@ -149,6 +152,7 @@ class Plan:
         self.k = k
         st = self._st = _static(k, lay)
         self.lay = lay                  # not the data: a pool maps a data to its plan (weakly)
+        self.tire_static_flat = st["tire_static"]
         # two private blocks, carved into the arrays the callback writes (offsets in the layout cache)
         o = st["offsets"]
         ints = self._ints = _private((o["int_size"],), np.int64)
@@ -176,6 +180,7 @@ class Plan:
         ip[k.I_QFRC], ip[k.I_QACC] = data.qfrc_passive.ctypes.data, data.qacc.ctypes.data
         ip[k.I_QPOS], ip[k.I_QVEL] = data.qpos.ctypes.data, data.qvel.ctypes.data     # MjData's own buffers
         self.data_address = data._address
+        self.warn = warning_counts(data)             # MuJoCo's warning counts: a view into the data
 
     def configure(self, coeffs: StrutCoefficients, rest: np.ndarray, road: RoadInputs, unilateral: np.ndarray,
                   integrator: str, settle_step: int, dt: float, strut_callback: bool, trace_rows: int) -> None:
@@ -202,8 +207,7 @@ class Plan:
         ip[k.I_T] = road.rate.shape[1]
         ip[k.I_SETTLE] = settle_step
         ip[k.I_STRUTS_ON] = int(strut_callback)
-        ip[k.I_SC] = addr(strut_table(k, coeffs, rest.reshape(-1)))
-        self.tire_static = lay.tire_load           # N (n, M): the statics' loads, as the NumPy reducer divides by
+        ip[k.I_SC] = addr(_strut_table(k, coeffs, rest))
         ip[k.I_TP] = _tire_table(k, st, lay, unilateral).ctypes.data
         ip[k.I_RIDX] = addr(road.index.reshape(-1).astype(np.int64))
         ip[k.I_RZ], ip[k.I_RRATE] = addr(road.z), addr(road.rate)
@@ -242,6 +246,17 @@ class Plan:
         self.copy_bad[:] = 0
         self.strut_events[0] = 0
         return bad
+
+
+_TABLES = IdentityMemo()
+
+
+def _strut_table(k: Any, c: StrutCoefficients, rest: np.ndarray) -> np.ndarray:
+    """:func:`strut_table`, memoised by identity when nothing can change it: coefficients whose arrays
+    are read-only (those memoised by the rollout for frozen designs) and read-only rest lengths."""
+    if c.k_comp.flags.writeable or rest.flags.writeable:
+        return strut_table(k, c, rest.reshape(-1))
+    return _TABLES.get((c, rest, k), (), lambda: strut_table(k, c, rest.reshape(-1)))
 
 
 def strut_table(k: Any, c: StrutCoefficients, rest: np.ndarray) -> np.ndarray:
@@ -286,45 +301,30 @@ def _initial_accumulators(k: Any, n: int, K: int, M: int, D: int) -> np.ndarray:
 
 
 def results(plan: Plan, stable: np.ndarray, dt: float, dofs: tuple[str, ...]) -> dict:
-    """The metric arrays of a finished plan, in the layout of :meth:`hps_mujoco.reduce.Reducer.results`."""
-    k = plan.k
-    n = plan.n
-    count = int(plan.ip[k.I_COUNT])
-    cnt = max(count, 1)
-
-    if stable.all():               # the common case: nothing to mask, only copies of the plan's rows
-        def nan(v: np.ndarray) -> np.ndarray:
-            return np.array(v, dtype=float)
-    else:
-        def nan(v: np.ndarray) -> np.ndarray:
-            return np.where(stable.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.nan)
-
+    """The metric arrays of a finished plan, in the layout of :meth:`hps_mujoco.reduce.Reducer.results`
+    (computed by :func:`hps_mujoco.native_metrics.metric_rows`; fresh arrays, not the plan's)."""
+    from .native_metrics import metric_rows, sizes
+    n, K, M, D = plan.n, plan.K, plan.M, plan.D
+    ns, nt = n * K, n * M
+    nf, ni = sizes(n, K, M, D)
+    f, i = np.empty(nf), np.empty(ni, dtype=np.int64)
+    metric_rows(plan.ip.ctypes.data, stable, plan.wk, dt, plan.tire_static_flat, f, i)
     out: dict = {"stable": stable.copy()}
     for r, role in enumerate(dofs):
-        b = plan.body_acc[r]
-        out[f"rms_{role}_acc"] = nan(np.sqrt(b[k.BA_SUM2] / cnt))
-        out[f"pkpk_{role}_acc"] = nan(b[k.BA_HI] - b[k.BA_LO])
-        out[f"rms_{role}"] = nan(np.sqrt(b[k.BA_POS2] / cnt))
-    sa = plan.seat_acc
-    out["rms_seat_acc"] = nan(np.sqrt(sa[k.SA_SUM2] / cnt))
-    if plan.wk and count:
-        rms = np.sqrt(sa[k.SA_WK2] / count)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            crest = np.where(rms > 0, sa[k.SA_WKPEAK] / np.where(rms > 0, rms, 1.0), np.nan)
-        out.update(wrms_seat_wk=nan(rms), vdv_seat_wk=nan((sa[k.SA_WK4] * dt) ** 0.25),
-                   crest_factor_seat_wk=nan(np.where(np.isfinite(rms), crest, np.nan)))
-    else:
-        out.update({key: np.full(n, np.nan) for key in ("wrms_seat_wk", "vdv_seat_wk", "crest_factor_seat_wk")})
-    st, es = plan.strut_acc, plan.strut_events
-    lo, hi = st[k.STA_LO], st[k.STA_HI]
-    out["strut"] = {"rms_srs": nan(np.sqrt(st[k.STA_SUM2] / cnt)), "pkpk_srs": nan(hi - lo),
-                    "peak_abs_srs": nan(np.maximum(np.abs(lo), np.abs(hi))), "end_stop_hits": es[k.SE_STOPS].copy(),
-                    "gas_limit_hits": es[k.SE_GAS].copy(), "stroke_exceedances": es[k.SE_STROKE].copy(),
-                    "max_compression": nan(st[k.STA_MAXC]), "max_extension": nan(st[k.STA_MAXE])}
-    ti, et = plan.tire_acc, plan.tire_events
-    out["tire"] = {"rms_dtl": nan(np.sqrt(ti[k.TA_SUM2] / cnt)), "pkpk_dtl": nan(ti[k.TA_HI] - ti[k.TA_LO]),
-                   "max_dtl_ratio": nan(ti[k.TA_MAXABS] / plan.tire_static), "lift_off_events": et[k.TE_LIFTS].copy(),
-                   "contact_loss_fraction": et[k.TE_NOCONTACT] / cnt}
+        o = 3 * r * n
+        out[f"rms_{role}_acc"], out[f"pkpk_{role}_acc"], out[f"rms_{role}"] = f[o:o + n], f[o + n:o + 2 * n], f[o + 2 * n:o + 3 * n]
+    o = 3 * D * n
+    vdv = f[o + 2 * n:o + 3 * n]
+    np.power(vdv, 0.25, out=vdv)          # the VDV's fourth root: NumPy's power, as the NumPy engine
+    out.update(rms_seat_acc=f[o:o + n], wrms_seat_wk=f[o + n:o + 2 * n], vdv_seat_wk=vdv,
+               crest_factor_seat_wk=f[o + 3 * n:o + 4 * n])
+    s = f[o + 4 * n:o + 4 * n + 5 * ns].reshape(5, n, K)
+    si = i[:3 * ns].reshape(3, n, K)
+    out["strut"] = {"rms_srs": s[0], "pkpk_srs": s[1], "peak_abs_srs": s[2], "end_stop_hits": si[0],
+                    "gas_limit_hits": si[1], "stroke_exceedances": si[2], "max_compression": s[3], "max_extension": s[4]}
+    t = f[o + 4 * n + 5 * ns:].reshape(4, n, M)
+    out["tire"] = {"rms_dtl": t[0], "pkpk_dtl": t[1], "max_dtl_ratio": t[2], "lift_off_events": i[3 * ns:].reshape(n, M),
+                   "contact_loss_fraction": t[3]}
     return out
 
 

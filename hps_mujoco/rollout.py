@@ -31,6 +31,7 @@ import numpy as np
 
 from .batch import BatchLayout, cached_batch, vehicle_unit
 from .memo import IdentityMemo, frozen
+from .mjdata import check_reset, check_warnings, freeze  # noqa: F401 (re-exported)
 from .model import check_integrator, check_timestep
 from .params import ParameterError, QuarterVehicleParams, StrutParams
 from .passive import Recorder, StrutHandler, callbacks, recording
@@ -177,8 +178,11 @@ def _check_threads(threads: int, n: int) -> int:
 
 def _split(n: int, parts: int) -> list[tuple[int, int]]:
     """[lo, hi) ranges of ``parts`` near-equal groups of n candidates."""
-    edges = np.linspace(0, n, parts + 1).round().astype(int)
-    return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    # the edges of np.linspace(0, n, parts + 1).round() (i times the step, rounded half to even), in
+    # plain Python: this runs on every call
+    step = n / parts
+    edges = [round(i * step) for i in range(parts)] + [n]
+    return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
 @dataclass(frozen=True)
@@ -194,7 +198,7 @@ class Prepared:
     hroad: Any
 
 
-_COEFFS, _INPUTS = IdentityMemo(), IdentityMemo()
+_COEFFS, _INPUTS, _UNILATERAL = IdentityMemo(), IdentityMemo(), IdentityMemo()
 
 
 def _prepare(vehicles: list, struts: list, road: Any, s: RolloutSettings, road_mode: str, speed: float | None,
@@ -212,7 +216,7 @@ def _prepare(vehicles: list, struts: list, road: Any, s: RolloutSettings, road_m
         inputs = _INPUTS.get((road, lay, hroad), (road_mode, s.n_steps, s.dt, speed, road_delay), build)
     else:
         inputs = build()
-    unilateral = mode.unilateral(lay.units, lay.M)
+    unilateral = _UNILATERAL.get((lay,), (road_mode,), lambda: mode.unilateral(lay.units, lay.M))
     return Prepared(model, lay, coeffs, inputs, unilateral, hroad)
 
 
@@ -234,12 +238,6 @@ def make_reducer(lay: BatchLayout, coeffs: StrutCoefficients, rest: np.ndarray, 
     """The :class:`Reducer` of a batch."""
     return Reducer(coeffs, rest, lay.tire_stiffness, lay.tire_spring_length, lay.tire_load, unilateral,
                    tuple(lay.body_dof), np.array([u.seat_xy for u in lay.units]), s.settle_step, s.dt, s.settle)
-
-
-def freeze(data: mujoco.MjData, lay: BatchLayout, copies: np.ndarray) -> None:
-    """Put the diverged ``copies`` back at equilibrium at rest (they stay bounded for the rest of the run)."""
-    data.qpos[lay.copy_qpos[copies].reshape(-1)] = 0.0
-    data.qvel[lay.copy_dof[copies].reshape(-1)] = 0.0
 
 
 def _run_numpy(model: mujoco.MjModel, lay: BatchLayout, coeffs: StrutCoefficients, inputs: RoadInputs,
@@ -281,26 +279,3 @@ def _run_numpy(model: mujoco.MjModel, lay: BatchLayout, coeffs: StrutCoefficient
                 progress(k0 / n_steps)
     info = {**info, "engine": "numpy", "mujoco_warnings": check_warnings(data)}
     return assemble(reducer.results(), lay, s, info, collect.traces(s) if collect is not None else None)
-
-
-_RESET_WARNINGS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                                          mujoco.mjtWarning.mjWARN_BADQVEL))
-
-
-def check_reset(data: mujoco.MjData) -> None:
-    """Raise if MuJoCo reset the simulation after a non-finite state (results would be invalid)."""
-    stats = data.warning
-    if any(stats[k].number for k in _RESET_WARNINGS):
-        raise RuntimeError("MuJoCo reset the simulation after a non-finite state; results are invalid")
-
-
-def check_warnings(data: mujoco.MjData) -> dict[str, int]:
-    """MuJoCo's warnings of a finished rollout, name -> count (only those raised); raises if MuJoCo
-    reset the simulation after a non-finite state (:func:`check_reset`)."""
-    check_reset(data)
-    w = mujoco.mjtWarning
-    stats = data.warning
-    counts = [stats[i].number for i in range(int(w.mjNWARNING))]
-    return {w(i).name: int(c) for i, c in enumerate(counts) if c}
-
-
