@@ -305,7 +305,7 @@ def results(plan: Plan, stable: np.ndarray, dt: float, dofs: tuple[str, ...]) ->
     (computed by :func:`hps_mujoco.native_metrics.metric_rows`; fresh arrays, not the plan's)."""
     from .native_metrics import metric_rows, sizes
     n, K, M, D = plan.n, plan.K, plan.M, plan.D
-    ns, nt = n * K, n * M
+    ns = n * K
     nf, ni = sizes(n, K, M, D)
     f, i = np.empty(nf), np.empty(ni, dtype=np.int64)
     metric_rows(plan.ip.ctypes.data, stable, plan.wk, dt, plan.tire_static_flat, f, i)

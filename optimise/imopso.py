@@ -619,8 +619,8 @@ class IMOPSO(Algorithm):
             CV = np.where(bad, np.inf, CV)
         return X, F, CV
 
-    def _update_archive(self, pop: Population) -> None:
-        X, F, CV = self._arrays(pop)
+    def _update_archive(self, pop: Population, arrays: tuple | None = None) -> None:
+        X, F, CV = self._arrays(pop) if arrays is None else arrays     # (the caller's, if it has them)
         old = self.archive_pop if self.archive_pop is not None else Population.empty()
         keep = self.grid.update(X, F, CV, self.random_state)
         merged = Population.merge(old, pop) if len(old) else pop
@@ -635,7 +635,7 @@ class IMOPSO(Algorithm):
         self.X, self.F, self.CV = X.copy(), F.copy(), CV.copy()
         self.V = np.zeros_like(X)  # Coello: velocities start at 0
         self.pbest_X, self.pbest_F, self.pbest_CV = X.copy(), F.copy(), CV.copy()
-        self._update_archive(infills)
+        self._update_archive(infills, (X, F, CV))
 
     def _infill(self) -> Population:
         rng = self.random_state
@@ -775,7 +775,7 @@ class IMOPSO(Algorithm):
             self.pbest_F[idx] = F[idx]
             self.pbest_CV[idx] = CV[idx]
 
-        self._update_archive(infills)
+        self._update_archive(infills, (X, F, CV))
 
     def _set_optimum(self, **kwargs: Any) -> None:
         self.opt = self.archive_pop.copy() if self.archive_pop is not None else Population.empty()

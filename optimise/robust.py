@@ -35,7 +35,6 @@ weighted pick, the knee, the initial design), ``log.csv``, ``archive.csv``.
 from __future__ import annotations
 
 import math
-import pickle
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import ExitStack
@@ -48,6 +47,7 @@ from pymoo.core.problem import Problem
 
 from hps_mujoco.params import ParameterError, StrutParams
 
+from . import checkpoint
 from .scenarios import (DEFAULT_OBJECTIVES, CaseResults, EvalSettings, ScenarioSet, check_metrics,
                         check_scenarios, cross_cases, evaluate_cases)
 
@@ -478,7 +478,8 @@ def run_robust_study(config: RobustConfig, out_dir: str | Path, *, workers: int 
             ex, n_shards, threads = _executor(workers, config.search.eval.engine, stack)
         out.mkdir(parents=True, exist_ok=True)
         if resume:
-            algorithm, log, history, F_ref = ck["algorithm"], ck["log"], ck["history"], ck["reference_objectives"]
+            algorithm, log, F_ref = ck["algorithm"], ck["log"], ck["reference_objectives"]
+            history = checkpoint.unstack_history(ck["history"])
             algorithm.problem.attach_executor(ex, n_shards, threads)
         else:
             problem = RobustProblem(config.search, executor=ex, n_shards=n_shards, threads=threads)
@@ -500,9 +501,11 @@ def run_robust_study(config: RobustConfig, out_dir: str | Path, *, workers: int 
                    "seconds": time.perf_counter() - t0}
             log.append(row)
             history.append(np.column_stack([np.full(len(F), len(log)), X, F]))
-            blob = pickle.dumps({"version": CHECKPOINT_VERSION, "kind": "robust", "config": config.as_dict(),
-                                 "algorithm": algorithm, "log": log, "history": history,
-                                 "reference_objectives": F_ref}, protocol=pickle.HIGHEST_PROTOCOL)
+            blob = checkpoint.dumps({"version": CHECKPOINT_VERSION, "kind": "robust", "config": config.as_dict(),
+                                     "algorithm": algorithm, "log": log,
+                                     "history": checkpoint.stack_history(history, 1 + len(config.search.variable_names)
+                                                                         + len(config.search.objectives)),
+                                     "reference_objectives": F_ref})
             atomic_write(ck_path, lambda fh: fh.write(blob), binary=True)
             if progress is not None:
                 progress(len(log), config.gens, row)

@@ -50,6 +50,7 @@ import numpy as np
 from hps_mujoco.output import RunError, atomic_write, not_written, rescue, write_columns, write_json
 from hps_mujoco.params import ParameterError
 
+from . import checkpoint
 from .algorithms import ALGORITHMS
 from .algorithms import make_algorithm as _make_algorithm
 from .problem import EVAL_KEYS, StudySettings, SuspensionProblem, evaluate_parallel, objectives_and_constraints
@@ -349,7 +350,7 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
         try:
             if resume:
                 algorithm, log, F_init = ck["algorithm"], ck["log"], ck["initial_objectives"]
-                history = ck["history"]
+                history = checkpoint.unstack_history(ck["history"])
                 algorithm.problem.attach_executor(ex, n_shards, timeout, threads)
             else:
                 problem = SuspensionProblem(config.search, executor=ex, n_shards=n_shards, timeout=timeout, threads=threads)
@@ -370,9 +371,9 @@ def run_study(config: StudyConfig, out_dir: str | Path, *, workers: int = 1, sch
                        "feasible_fraction": float(np.mean(np.all(pop_G <= 0, axis=1)))}
                 log.append(row)
                 history.append(np.column_stack([np.full(len(F), len(log)), X, F]))
-                blob = pickle.dumps({"version": CHECKPOINT_VERSION, "config": config.as_dict(), "algorithm": algorithm,
-                                     "log": log, "history": history, "initial_objectives": F_init},
-                                    protocol=pickle.HIGHEST_PROTOCOL)
+                blob = checkpoint.dumps({"version": CHECKPOINT_VERSION, "config": config.as_dict(), "algorithm": algorithm,
+                                         "log": log, "history": checkpoint.stack_history(history, 6),
+                                         "initial_objectives": F_init})
                 try:
                     atomic_write(ck_path, lambda fh: fh.write(blob), binary=True)
                 except OSError as e:

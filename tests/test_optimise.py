@@ -162,3 +162,36 @@ def test_resume_with_other_settings_is_refused(tmp_path):
     run_study(config(gens=2), out, workers=1)
     with pytest.raises(ParameterError, match="other settings"):
         run_study(config(gens=2, seed=99), out, workers=1, resume=True)
+
+
+def test_checkpoint_pickle_restores_individuals_exactly():
+    """The packed checkpoint pickle gives back every Individual with the same arrays (dtype, shape,
+    values), the same other attributes, and the same object shared where it was shared."""
+    import pickle
+
+    from pymoo.core.individual import Individual
+    from pymoo.core.population import Population
+
+    from optimise.checkpoint import dumps, stack_history, unstack_history
+
+    rng = np.random.default_rng(3)
+    pop = Population.new("X", rng.random((5, 3)))
+    for i, ind in enumerate(pop):
+        ind.set("F", rng.random(2))
+        ind.set("G", np.array([-1.0, np.nan if i == 2 else 0.5]))
+        ind.set("metrics", {"rms_sma": float(i)})
+    state = {"pop": pop, "same": pop[1:3], "lone": Individual(X=np.arange(3.0)),
+             "history": stack_history([np.ones((2, 6)), np.zeros((1, 6))], 6)}
+    back = pickle.loads(dumps(state))
+    assert back["same"][0] is back["pop"][1] and back["same"][1] is back["pop"][2]
+    for a, b in zip(list(state["pop"]) + [state["lone"]], list(back["pop"]) + [back["lone"]]):
+        assert type(b) is Individual and a.__dict__.keys() == b.__dict__.keys()
+        for k, v in a.__dict__.items():
+            w = b.__dict__[k]
+            if isinstance(v, np.ndarray):
+                assert w.dtype == v.dtype and w.shape == v.shape and np.array_equal(w, v, equal_nan=True), k
+                assert w.flags.writeable and w.flags.owndata
+            else:
+                assert w == v or k == "config", k
+    assert [h.shape for h in unstack_history(back["history"])] == [(3, 6)]
+    assert len(unstack_history([np.ones((2, 6))])) == 1            # older checkpoints: a list
