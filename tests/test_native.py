@@ -227,3 +227,20 @@ def test_threads_on_models_not_yet_built_equal_one_thread():
         one = simulate_batch(struts, road, vehicle, s, engine="native", threads=1)
         for k, v in one.metrics.items():
             assert np.array_equal(v, many.metrics[k], equal_nan=True), (trial, k)
+
+
+def _forked_rms(_: int) -> list:
+    s = RolloutSettings(duration=0.3, settle=0.1, dt=1e-3, integrator="euler")
+    r = simulate_batch([NOMINAL, STIFF, OPTIMUM], BumpRoad(height=0.05, start_time=0.1), settings=s, threads=2)
+    return r.metrics["rms_sma"].tolist()
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs fork")
+def test_threads_in_a_forked_child_after_the_parent_used_them():
+    """The worker threads are kept between calls; a child forked afterwards has none of them and
+    must start its own (else its threaded rollouts would wait forever)."""
+    import multiprocessing
+    parent = _forked_rms(0)
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        child = pool.apply_async(_forked_rms, (0,)).get(timeout=60)
+    assert child == parent
