@@ -14,6 +14,7 @@ Every candidate of a run sees the same road realisation: the road is rebuilt fro
 
 from __future__ import annotations
 
+import functools
 from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, replace
 
@@ -80,20 +81,16 @@ class StudySettings:
         x0 = np.asarray(self.initial_design_mm, dtype=float)
         return self.bounds_factor[0] * x0, self.bounds_factor[1] * x0
 
+    # the rollout settings, road and vehicle are built once per settings (all frozen): every
+    # generation then hands the engine the same road object, whose road inputs it keeps (by identity)
     def rollout_settings(self):
-        from hps_mujoco.rollout import RolloutSettings
-        return RolloutSettings(duration=self.duration, settle=self.settle, dt=self.dt, integrator=self.integrator)
+        return _built_once(self)[0]
 
     def road_model(self):
-        from hps_mujoco.roads import parse_road
-        return parse_road(self.road, speed=self.speed, duration=self.duration, dt=self.road_dt, seed=self.seed,
-                          generator=self.road_generator, noise_intensity=self.noise_intensity, gq=self.gq,
-                          bump_start=self.settle)
+        return _built_once(self)[1]
 
     def vehicle(self):
-        from hps_mujoco.params import QuarterVehicleParams
-        return QuarterVehicleParams(sprung_mass=self.sprung_mass, unsprung_mass=self.unsprung_mass,
-                                    tire_stiffness=self.tire_stiffness)
+        return _built_once(self)[2]
 
     def base_strut(self):
         from hps_mujoco.params import StrutParams
@@ -106,6 +103,28 @@ class StudySettings:
     def as_dict(self) -> dict:
         return asdict(self)
 
+
+def _built_once(s: StudySettings) -> tuple:
+    try:
+        hash(s)
+    except TypeError:             # a field given as a list: build it afresh (nothing to key it by)
+        return _build(s)
+    return _built(s)
+
+
+def _build(s: StudySettings) -> tuple:
+    """(RolloutSettings, road, QuarterVehicleParams) of a study's settings, built once per settings."""
+    from hps_mujoco.params import QuarterVehicleParams
+    from hps_mujoco.roads import parse_road
+    from hps_mujoco.rollout import RolloutSettings
+    return (RolloutSettings(duration=s.duration, settle=s.settle, dt=s.dt, integrator=s.integrator),
+            parse_road(s.road, speed=s.speed, duration=s.duration, dt=s.road_dt, seed=s.seed,
+                       generator=s.road_generator, noise_intensity=s.noise_intensity, gq=s.gq, bump_start=s.settle),
+            QuarterVehicleParams(sprung_mass=s.sprung_mass, unsprung_mass=s.unsprung_mass,
+                                 tire_stiffness=s.tire_stiffness))
+
+
+_built = functools.lru_cache(maxsize=16)(_build)
 
 EVAL_KEYS = ("rms_sma", "rms_dtl", "rms_srs", "pkpk_sma", "pkpk_dtl", "pkpk_srs", "peak_abs_srs")
 
