@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from contextlib import ExitStack
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,15 @@ PAPER_TABLE2: dict[str, dict[str, dict[str, float]]] = {
 ALGORITHM_LABELS = {"imopso": "IMOPSO", "mopso": "MOPSO", "nsga2": "NSGA-II"}
 
 
+def _one_run(fname: str, alg: str, n_var: int, pop_size: int, n_gen: int, seed: int) -> float:
+    """The final best objective value of one Table 2 run (top level: it runs in worker processes)."""
+    from pymoo.optimize import minimize
+
+    problem = {"ft1": ft1, "ft2": ft2}[fname](n_var=n_var)
+    res = minimize(problem, make_algorithm(alg, pop_size, paper=True), ("n_gen", n_gen), seed=seed)
+    return float(np.min(res.F)) if res.F is not None else float("nan")
+
+
 def run_table2(
     n_runs: int = 30,
     n_gen: int = 300,
@@ -58,6 +68,7 @@ def run_table2(
     seed: int = 0,
     algorithms: Sequence[str] = ("imopso", "mopso", "nsga2"),
     progress: Callable[[str, str, int, float], None] | None = None,
+    workers: int = 1,
 ) -> dict:
     """Run the Table 2 protocol.
 
@@ -68,28 +79,35 @@ def run_table2(
         n_var: search dimension (paper: 30).
         seed: run r uses seed ``seed + r``.
         algorithms: any of "imopso", "mopso", "nsga2".
-        progress: called after every run as ``progress(function, algorithm, run, best_value)``.
+        progress: called after every run as ``progress(function, algorithm, run, best_value)``, in
+            the order of the runs.
+        workers: worker processes (1: in this process). Every run is independent and seeded, so
+            the values do not depend on it.
 
     Returns:
         ``{"settings": {...}, "results": {function: {algorithm: {"best", "mean", "std",
         "values"}}}}`` where ``values`` (length n_runs) are the final best objective values and
         ``std`` is the population standard deviation (ddof = 0).
     """
-    from pymoo.optimize import minimize
-
-    functions = {"ft1": lambda: ft1(n_var=n_var), "ft2": lambda: ft2(n_var=n_var)}
+    runs = [(f, alg, r) for f in ("ft1", "ft2") for alg in algorithms for r in range(n_runs)]
+    with ExitStack() as stack:
+        if workers > 1:
+            from optimise.study import make_pool
+            pool = stack.enter_context(make_pool(workers))
+            futures = [pool.submit(_one_run, f, alg, n_var, pop_size, n_gen, seed + r) for f, alg, r in runs]
+            best = (fut.result() for fut in futures)
+        else:
+            best = (_one_run(f, alg, n_var, pop_size, n_gen, seed + r) for f, alg, r in runs)
+        values: dict = {}
+        for (fname, alg, r), b in zip(runs, best):
+            values.setdefault(fname, {}).setdefault(alg, []).append(b)
+            if progress is not None:
+                progress(fname, alg, r, b)
     results: dict[str, dict[str, dict[str, Any]]] = {}
-    for fname, make_problem in functions.items():
+    for fname, per_alg in values.items():
         results[fname] = {}
-        for alg in algorithms:
-            values = []
-            for r in range(n_runs):
-                res = minimize(make_problem(), make_algorithm(alg, pop_size, paper=True), ("n_gen", n_gen), seed=seed + r)
-                best = float(np.min(res.F)) if res.F is not None else float("nan")
-                values.append(best)
-                if progress is not None:
-                    progress(fname, alg, r, best)
-            v = np.asarray(values)
+        for alg, vals in per_alg.items():
+            v = np.asarray(vals)
             results[fname][alg] = {
                 "best": float(v.min()),
                 "mean": float(v.mean()),

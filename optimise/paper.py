@@ -113,7 +113,7 @@ def run_reproduction(profile: Profile, out_dir: str | Path, progress: Callable[[
     say(f"Table 2: {profile.table2_runs} runs x {profile.table2_gens} iterations ...")
     from .algotest import run_table2
     table2 = run_table2(n_runs=profile.table2_runs, n_gen=profile.table2_gens, pop_size=profile.table2_pop,
-                        n_var=30, seed=0)
+                        n_var=30, seed=0, workers=workers)
     lap("table2", s)
 
     # optimisation on the calibrated class-C road

@@ -195,3 +195,13 @@ def test_checkpoint_pickle_restores_individuals_exactly():
                 assert w == v or k == "config", k
     assert [h.shape for h in unstack_history(back["history"])] == [(3, 6)]
     assert len(unstack_history([np.ones((2, 6))])) == 1            # older checkpoints: a list
+
+
+def test_table2_in_worker_processes_equals_one_process():
+    from optimise.algotest import run_table2
+    kw = dict(n_runs=2, n_gen=5, pop_size=8, n_var=5, seed=3)
+    seen = []
+    one = run_table2(**kw)
+    two = run_table2(**kw, workers=2, progress=lambda f, alg, r, v: seen.append((f, alg, r)))
+    assert one == two
+    assert seen == [(f, alg, r) for f in ("ft1", "ft2") for alg in ("imopso", "mopso", "nsga2") for r in range(2)]
