@@ -105,8 +105,31 @@ def constrained_nondominated(F: np.ndarray, CV: np.ndarray) -> np.ndarray:
     F = np.asarray(F, dtype=float)
     if len(F) == 0:
         return np.zeros(0, dtype=int)
+    CV = np.asarray(CV, dtype=float).reshape(-1)
+    if F.ndim == 2 and F.shape[1] <= 2 and np.all(CV <= 0.0) and np.all(np.isfinite(F)):
+        return _pareto_front_2d(F)      # all feasible, one or two objectives: a sort, not an m x m matrix
     D = constrained_dominance_matrix(F, CV)
     return np.flatnonzero(~D.any(axis=0))
+
+
+def _pareto_front_2d(F: np.ndarray) -> np.ndarray:
+    """Sorted indices of the Pareto non-dominated rows of finite F (m, 1 or 2), as
+    :func:`constrained_nondominated` gives for an all-feasible set (equal rows do not dominate
+    each other, so duplicates are kept together), in O(m log m).
+
+    In lexicographic order every row that could dominate row p comes before p's run of equal rows,
+    so p is non-dominated exactly when every earlier row (before its run) has a larger last
+    objective."""
+    f1, f2 = F[:, 0], F[:, -1]
+    order = np.lexsort((f2, f1))
+    a, b = f1[order], f2[order]
+    new_run = np.ones(len(a), dtype=bool)
+    new_run[1:] = (a[1:] != a[:-1]) | (b[1:] != b[:-1])
+    start = np.maximum.accumulate(np.where(new_run, np.arange(len(a)), 0))
+    before = np.empty(len(a))
+    before[0] = np.inf
+    np.minimum.accumulate(b[:-1], out=before[1:])
+    return np.sort(order[before[start] > b])
 
 
 def _first_unique_rows(F: np.ndarray) -> np.ndarray:

@@ -401,3 +401,18 @@ def test_zdt_hypervolume_not_below_nsga2_at_25000_evaluations(name: str) -> None
     h_i = [hv(minimize(problem, IMOPSO(pop_size=100), ("n_gen", 250), seed=s).F) for s in seeds]
     h_n = [hv(minimize(problem, NSGA2(pop_size=100), ("n_gen", 250), seed=s).F) for s in seeds]
     assert np.median(h_i) >= np.median(h_n)
+
+
+def test_nondominated_by_sorting_equals_the_dominance_matrix():
+    """The O(m log m) path for all-feasible sets with one or two objectives gives exactly the
+    matrix's non-dominated indices, ties and duplicate rows included."""
+    from optimise.archive import constrained_nondominated
+    rng = np.random.default_rng(0)
+    for trial in range(600):
+        m, k = int(rng.integers(1, 40)), int(rng.integers(1, 3))
+        F = rng.integers(0, 6, (m, k)).astype(float) if trial % 2 else rng.random((m, k))
+        if trial % 5 == 0:
+            F = np.vstack([F, F[: m // 2]])
+        CV = np.zeros(len(F))
+        ref = np.flatnonzero(~constrained_dominance_matrix(F, CV).any(axis=0))
+        assert np.array_equal(constrained_nondominated(F, CV), ref), F
