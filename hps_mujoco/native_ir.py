@@ -54,8 +54,8 @@ _f64, _i64 = _pointer_intrinsic(types.float64), _pointer_intrinsic(types.int64)
 # (its ``noalias`` proposal, numba PR 9108, was not merged), hence the intrinsics.
 # S_MJ: MuJoCo's arrays the loops read (qacc, qpos, tendon lengths and rates; written only by
 # MuJoCo, between passes); S_RO: the plan's read-only tables (indices, coefficients, roads).
-(S_MJ, S_RO, S_SEAT, S_SF, S_NEED, S_CB, S_BA0, S_BA1, S_BA2, S_BAPOS, S_STA0, S_STA1, S_STA2, S_STAC, S_STAE,
- S_SEBAD, S_SEANY, S_TA0, S_TA1, S_TA2, S_TAMAX, S_TEAIR, S_TELIFT, S_TENOC, NSCOPE) = range(25)
+(S_MJ, S_RO, S_SEAT, S_SF, S_CB, S_BA0, S_BA1, S_BA2, S_BAPOS, S_STA0, S_STA1, S_STA2, S_STAC, S_STAE,
+ S_SEBAD, S_SEANY, S_TA0, S_TA1, S_TA2, S_TEAIR, S_TELIFT, S_TENOC, NSCOPE) = range(23)
 
 
 def _tag(mod, instr, k):

@@ -26,8 +26,8 @@ import numpy as np
 import llvmlite.binding as llvm
 from numba import carray, cfunc, njit, types
 
-from .native_ir import (S_BA0, S_BA1, S_BA2, S_BAPOS, S_CB, S_MJ, S_NEED, S_RO, S_SEANY, S_SEAT, S_SEBAD, S_SF,
-                        S_STA0, S_STA1, S_STA2, S_STAC, S_STAE, S_TA0, S_TA1, S_TA2, S_TAMAX, S_TEAIR, S_TELIFT,
+from .native_ir import (S_BA0, S_BA1, S_BA2, S_BAPOS, S_CB, S_MJ, S_RO, S_SEANY, S_SEAT, S_SEBAD, S_SF,
+                        S_STA0, S_STA1, S_STA2, S_STAC, S_STAE, S_TA0, S_TA1, S_TA2, S_TEAIR, S_TELIFT,
                         S_TENOC, _f64, _i64, _ldf, _ldi, _registry, _stf, _sti)
 
 MAX_DATA = 256                       # rows of the registry (MjData registered at once)
@@ -41,9 +41,9 @@ llvm.add_symbol("hps_native_registry", REGISTRY.ctypes.data)
  I_TENLEN, I_TENVEL, I_QFRC, I_QACC, I_QPOS, I_QVEL,
  I_STEN, I_TTEN, I_SW, I_SDOF, I_SCOEF, I_TW, I_TDOF, I_TCOEF,
  I_SC, I_TP, I_RIDX, I_RZ, I_RRATE, I_BDOF, I_BQPOS, I_SEATC,
- I_BA, I_SA, I_STA, I_TA, I_CB, I_SE, I_TE, I_COUNT, I_SCRATCH, I_NEED,
+ I_BA, I_SA, I_STA, I_TA, I_CB, I_SE, I_TE, I_COUNT, I_SCRATCH,
  I_WKS, I_WKSOS, I_WKZ, I_TRACE, I_TCAP, I_TCOLS, I_STOPS_AT_TRAVEL,
- I_CQPOS, I_NQC, I_PEND, I_ISO, I_SIZE) = range(54)
+ I_CQPOS, I_NQC, I_PEND, I_ISO, I_SIZE) = range(53)
 # float64 plan
 F_DT, F_SIZE = 0, 4
 # strut coefficient rows (table (NSC, n K), one row per coefficient, struts contiguous)
@@ -53,9 +53,9 @@ F_DT, F_SIZE = 0, 4
 TP_K, TP_L0, TP_UNI, TP_STATIC, NTP = range(5)
 # accumulator rows: body (D, NBA, n), seat (NSA, n), struts (NSTA, n K), tires (NTA, n M)
 BA_SUM2, BA_LO, BA_HI, BA_POS2, NBA = range(5)
-SA_SUM2, SA_LO, SA_HI, SA_WK2, SA_WK4, SA_WKPEAK, NSA = range(7)
+SA_SUM2, SA_WK2, SA_WK4, SA_WKPEAK, NSA = range(5)
 STA_SUM2, STA_LO, STA_HI, STA_MAXC, STA_MAXE, NSTA = range(6)
-TA_SUM2, TA_LO, TA_HI, TA_MAXABS, NTA = range(5)
+TA_SUM2, TA_LO, TA_HI, NTA = range(4)
 # event rows (int64): struts (NSE, n K), tires (NTE, n M); copies: one unstable-in-chunk flag each
 (SE_BAD, SE_BEYOND, SE_STROKE, SE_INSTOP, SE_STOPS, SE_INGAS, SE_GAS, SE_ANY, NSE) = range(9)
 TE_AIR, TE_LIFTS, TE_NOCONTACT, NTE = range(4)
@@ -117,20 +117,10 @@ def strut_force(L, Ld, sc, i, ns, iso):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _stats(a, i, n, v):
-    """Accumulate v into the sum of squares a[i], the minimum a[i + n], the maximum a[i + 2 n] (a
-    select and a store each, as ``if v < lo: lo = v``)."""
-    a[i] += v * v
-    lo = a[i + n]
-    a[i + n] = v if v < lo else lo
-    hi = a[i + 2 * n]
-    a[i + 2 * n] = v if v > hi else hi
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _stats_nd(a, i, n, v, s0, s1, s2):
-    """:func:`_stats` on the table at address ``a`` through the scoped loads and stores (scopes
-    s0, s1, s2 for its three rows)."""
+    """Accumulate v into the sum of squares a[i], the minimum a[i + n], the maximum a[i + 2 n] of the
+    table at address ``a`` (a select and a store each, as ``if v < lo: lo = v``), through scoped
+    loads and stores (scopes s0, s1, s2 for its three rows)."""
     _stf(a, i, _ldf(a, i, s0) + v * v, s0)
     lo = _ldf(a, i + n, s1)
     _stf(a, i + n, v if v < lo else lo, s1)
@@ -194,7 +184,7 @@ def _acc_part(ip, ka):
         for c in range(n):
             x = seat[c]
             if wa:
-                _stats(sa, c, n, x)
+                sa[SA_SUM2 * n + c] += x * x      # (the seat's extremes are no metric)
             x = _section(wz, c, n, x, b00, b01, b02, a01, a02)
             x = _section(wz, 2 * n + c, n, x, b10, b11, b12, a11, a12)
             x = _section(wz, 4 * n + c, n, x, b20, b21, b22, a21, a22)
@@ -208,7 +198,8 @@ def _acc_part(ip, ka):
                 sa[SA_WKPEAK * n + c] = ax if ax > pk else pk
     elif wa:
         for c in range(n):
-            _stats(sa, c, n, seat[c])
+            x = seat[c]
+            sa[SA_SUM2 * n + c] += x * x
     if ip[I_TRACE] != 0 and ka < ip[I_TCAP]:
         tr = _f64(ip[I_TRACE])
         base = ka * ip[I_TCOLS]
@@ -217,16 +208,22 @@ def _acc_part(ip, ka):
                 tr[base + (c * D + r) * 3 + 2] = qacc[bdof[r * n + c]]
 
 
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _near(x, near_hi, near_lo, any_up):
+    """A strut whose compression x m is beyond the nearest limit on either side, or with an event
+    flag up, needs the event bookkeeping."""
+    return (x > near_hi) | (x < near_lo) | (any_up != 0)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _strut_events(ip, ns):
     """Stroke, stop and gas-limit entries of the struts near a limit (or with a flag up)."""
     ten_len, sten, sc, se = _f64(ip[I_TENLEN]), _i64(ip[I_STEN]), _f64(ip[I_SC]), _i64(ip[I_SE])
-    need = _i64(ip[I_NEED])
     stops_at_travel = ip[I_STOPS_AT_TRAVEL] != 0
     for i in range(ns):
-        if need[i] == 0:
+        x = -(ten_len[sten[i]] - sc[SC_REST * ns + i])           # as the state loop computes it
+        if not _near(x, sc[SC_NEARHI * ns + i], sc[SC_NEARLO * ns + i], se[SE_ANY * ns + i]):
             continue
-        x = sc[SC_REST * ns + i] - ten_len[sten[i]]
         beyond = x > sc[SC_TCOMP * ns + i] or x < -sc[SC_TEXT * ns + i]
         if beyond and se[SE_BEYOND * ns + i] == 0:
             se[SE_STROKE * ns + i] += 1
@@ -264,8 +261,11 @@ def _state_part(ip, ks):
     # struts: strokes, the unstable flag, extremes; events only near a limit, or while a flag is up.
     # Every table is read and written through scoped loads and stores (the tendon lengths and
     # rates through their index table), so the loop runs on SIMD lanes.
+    # The largest compression and extension over every sample are kept only before the metrics
+    # window: inside it they are -min and max of the stroke, which the window's extremes hold (the
+    # metrics merge the two, :mod:`hps_mujoco.native_metrics`).
     near = 0
-    a_st, a_sc, a_sta, a_se, a_need = ip[I_STEN], ip[I_SC], ip[I_STA], ip[I_SE], ip[I_NEED]
+    a_st, a_sc, a_sta, a_se = ip[I_STEN], ip[I_SC], ip[I_STA], ip[I_SE]
     for i in range(ns):
         t = _ldi(a_st, i, S_RO)
         L = _ldf(a_tl, t, S_MJ)
@@ -274,16 +274,15 @@ def _state_part(ip, ks):
         x = -srs
         bad = not (abs(x) < 0.5) or not (abs(Ld) < 10.0)
         _sti(a_se, i, _ldi(a_se, i, S_SEBAD) | (1 if bad else 0), S_SEBAD)          # SE_BAD is row 0
-        mc = _ldf(a_sta, STA_MAXC * ns + i, S_STAC)
-        _stf(a_sta, STA_MAXC * ns + i, x if x > mc else mc, S_STAC)
-        me = _ldf(a_sta, STA_MAXE * ns + i, S_STAE)
-        _stf(a_sta, STA_MAXE * ns + i, srs if srs > me else me, S_STAE)
         if ws:
             _stats_nd(a_sta, i, ns, srs, S_STA0, S_STA1, S_STA2)
-        nd = 1 if ((x > _ldf(a_sc, SC_NEARHI * ns + i, S_RO)) | (x < _ldf(a_sc, SC_NEARLO * ns + i, S_RO))
-                   | (_ldi(a_se, SE_ANY * ns + i, S_SEANY) != 0)) else 0
-        _sti(a_need, i, nd, S_NEED)
-        near += nd
+        else:
+            mc = _ldf(a_sta, STA_MAXC * ns + i, S_STAC)
+            _stf(a_sta, STA_MAXC * ns + i, x if x > mc else mc, S_STAC)
+            me = _ldf(a_sta, STA_MAXE * ns + i, S_STAE)
+            _stf(a_sta, STA_MAXE * ns + i, srs if srs > me else me, S_STAE)
+        near += 1 if _near(x, _ldf(a_sc, SC_NEARHI * ns + i, S_RO), _ldf(a_sc, SC_NEARLO * ns + i, S_RO),
+                           _ldi(a_se, SE_ANY * ns + i, S_SEANY)) else 0
     if near:
         _strut_events(ip, ns)
     # tires: contact force, dynamic load, lift-offs
@@ -302,9 +301,6 @@ def _state_part(ip, ks):
         _sti(a_te, TE_AIR * nt + i, 1 if air else 0, S_TEAIR)
         if ws:
             _stats_nd(a_ta, i, nt, dtl, S_TA0, S_TA1, S_TA2)
-            ad = abs(dtl)          # the largest |dynamic load|; divided by the static load at the end
-            pk = _ldf(a_ta, TA_MAXABS * nt + i, S_TAMAX)
-            _stf(a_ta, TA_MAXABS * nt + i, ad if ad > pk else pk, S_TAMAX)
             _sti(a_te, TE_NOCONTACT * nt + i, _ldi(a_te, TE_NOCONTACT * nt + i, S_TENOC) + (1 if air else 0), S_TENOC)
     if ip[I_TRACE] != 0 and ks < ip[I_TCAP]:
         _trace_state(ip, ks)

@@ -24,7 +24,7 @@ from numba import njit
 from .native_ir import _f64, _i64
 from .native_kernels import (BA_HI, BA_LO, BA_POS2, BA_SUM2, I_BA, I_COUNT, I_D, I_K, I_M, I_N, I_SA, I_SE, I_STA,
                              I_TA, I_TE, NBA, SA_SUM2, SA_WK2, SA_WK4, SA_WKPEAK, SE_GAS, SE_STOPS, SE_STROKE, STA_HI,
-                             STA_LO, STA_MAXC, STA_MAXE, STA_SUM2, TA_HI, TA_LO, TA_MAXABS, TA_SUM2, TE_LIFTS,
+                             STA_LO, STA_MAXC, STA_MAXE, STA_SUM2, TA_HI, TA_LO, TA_SUM2, TE_LIFTS,
                              TE_NOCONTACT)
 
 
@@ -82,16 +82,25 @@ def metric_rows(ip_address, stable, wk, dt, tire_static, fo, io):
         fo[o + i] = _pick(ok, math.sqrt(sta[STA_SUM2 * ns + i] / cnt))
         fo[o + ns + i] = _pick(ok, hi - lo)
         fo[o + 2 * ns + i] = _pick(ok, peak)
-        fo[o + 3 * ns + i] = _pick(ok, sta[STA_MAXC * ns + i])
-        fo[o + 4 * ns + i] = _pick(ok, sta[STA_MAXE * ns + i])
+        # the largest compression and extension: those before the window (the kernel keeps them
+        # only there) merged with the window's -min and max, as one running maximum over every
+        # sample would take them (a tie keeps the earlier)
+        mc, me = sta[STA_MAXC * ns + i], sta[STA_MAXE * ns + i]
+        fo[o + 3 * ns + i] = _pick(ok, -lo if -lo > mc else mc)
+        fo[o + 4 * ns + i] = _pick(ok, hi if hi > me else me)
         io[i] = se[SE_STOPS * ns + i]
         io[ns + i] = se[SE_GAS * ns + i]
         io[2 * ns + i] = se[SE_STROKE * ns + i]
     o += 5 * ns
     for i in range(nt):
         ok = stable[i // M]
+        lo, hi = ta[TA_LO * nt + i], ta[TA_HI * nt + i]
+        # the largest |dynamic load| over the window: max(hi, -lo), as a running maximum of |v| from
+        # 0 takes it (+0 when the window is empty or every sample is a zero)
+        peak = hi if hi > -lo else -lo
+        peak = peak if peak > 0.0 else 0.0
         fo[o + i] = _pick(ok, math.sqrt(ta[TA_SUM2 * nt + i] / cnt))
-        fo[o + nt + i] = _pick(ok, ta[TA_HI * nt + i] - ta[TA_LO * nt + i])
-        fo[o + 2 * nt + i] = _pick(ok, ta[TA_MAXABS * nt + i] / tire_static[i])
+        fo[o + nt + i] = _pick(ok, hi - lo)
+        fo[o + 2 * nt + i] = _pick(ok, peak / tire_static[i])
         fo[o + 3 * nt + i] = te[TE_NOCONTACT * nt + i] / cnt
         io[3 * ns + i] = te[TE_LIFTS * nt + i]

@@ -78,12 +78,11 @@ def _static(k: Any, lay: BatchLayout) -> dict:
     scratch = acc_size                      # a sample's seat accelerations and gathered inputs
     wz = scratch + n + ns + nt
     ev = k.I_SIZE
-    need = ev + n + k.NSE * ns + k.NTE * nt
     st["offsets"] = {
-        "acc_size": acc_size, "wz": wz, "float_size": wz + 8 * n, "int_size": need + ns,
+        "acc_size": acc_size, "wz": wz, "float_size": wz + 8 * n, "int_size": ev + n + k.NSE * ns + k.NTE * nt,
         "float_slots": ((k.I_BA, 0), (k.I_SA, nb), (k.I_STA, nb + k.NSA * n), (k.I_TA, nb + k.NSA * n + k.NSTA * ns),
                         (k.I_SCRATCH, scratch), (k.I_WKZ, wz)),
-        "int_slots": ((k.I_CB, ev), (k.I_SE, ev + n), (k.I_TE, ev + n + k.NSE * ns), (k.I_NEED, need))}
+        "int_slots": ((k.I_CB, ev), (k.I_SE, ev + n), (k.I_TE, ev + n + k.NSE * ns))}
     st["tire_tables"] = {}
     for a in st.values():
         if isinstance(a, np.ndarray):
@@ -291,7 +290,6 @@ def _initial_accumulators(k: Any, n: int, K: int, M: int, D: int) -> np.ndarray:
     body = np.zeros((D, k.NBA, n))
     body[:, k.BA_LO], body[:, k.BA_HI] = np.inf, -np.inf
     seat = np.zeros((k.NSA, n))
-    seat[k.SA_LO], seat[k.SA_HI] = np.inf, -np.inf
     strut = np.zeros((k.NSTA, n * K))
     strut[k.STA_LO] = np.inf
     strut[k.STA_HI], strut[k.STA_MAXC], strut[k.STA_MAXE] = -np.inf, -np.inf, -np.inf
