@@ -206,12 +206,15 @@ MAX_THREADS = 64
 
 def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], None] | None, strut_callback: bool,
                info: dict):
-    """Run the prepared groups (:class:`hps_mujoco.rollout.Prepared`), one worker each, and return the
-    :class:`~hps_mujoco.rollout.BatchResult` of all their copies in order. Each worker sets its plan
-    up, runs its group and reduces its results, so with several threads one group's Python work
-    overlaps the others' stepping (which releases the GIL); the calling thread runs the first group
-    itself. The groups must be prepared before the call: preparing may compile a model, which must
-    not happen while another group steps (see :func:`hps_mujoco.rollout.simulate_batch`)."""
+    """Run the prepared groups (:class:`hps_mujoco.rollout.Prepared`), one thread each, and return the
+    :class:`~hps_mujoco.rollout.BatchResult` of all their copies in order.
+
+    The calling thread sets every group's data and plan up, then each group steps and reduces its
+    results on its own thread (the calling thread runs the first group), so one group's reduction
+    overlaps the others' stepping (which releases the GIL). Setting up on the workers instead made
+    them and the calling thread take turns for the GIL (measured: the last group started stepping
+    0.2 ms later). The groups must be prepared before the call: preparing may compile a model, which
+    must not happen while another group steps (see :func:`hps_mujoco.rollout.simulate_batch`)."""
     n_steps = s.n_steps
     chunk = max(1, min(int(s.chunk_steps), n_steps))
     total = n_steps * len(groups)
@@ -219,6 +222,8 @@ def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], Non
     lock = threading.Lock()
     outs: list = [None] * len(groups)
     errors: list = []
+    datas: list = []
+    plans: list = []
 
     def on_chunk(rows: int) -> None:
         with lock:
@@ -231,18 +236,30 @@ def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], Non
 
     def work(i: int, chunk_done: Callable[[int], None]) -> None:
         try:
-            outs[i] = _run_one(groups[i], s, n_steps, chunk, traces, strut_callback, chunk_done)
+            outs[i] = _run_one(groups[i], datas[i], plans[i], s, n_steps, chunk, traces, chunk_done)
         except BaseException as exc:     # re-raised in the calling thread
             errors.append(exc)
 
-    pool = _thread_pool() if len(groups) > 1 else None
-    futures = [pool.submit(work, i, on_chunk) for i in range(1, len(groups))] if pool is not None else []
-    work(0, report)
-    pending = set(futures)
-    while pending:
-        pending = wait(pending, timeout=0.2)[1]
-        if progress is not None:
-            progress(min(1.0, done[0] / total))
+    try:
+        for g in groups:
+            data = acquire_data(g.model)
+            datas.append(data)
+            if g.lay.drive_dof is not None:
+                data.qvel[g.lay.drive_dof] = g.lay.hfield_road.speed
+            plans.append(Plan.for_data(_K, g.model, data, g.lay, g.coeffs, g.lay.strut_rest, g.inputs, g.unilateral,
+                                       s.integrator, s.settle_step, s.dt, strut_callback, n_steps if traces else 0))
+        with registered(plans, datas):
+            pool = _thread_pool() if len(groups) > 1 else None
+            futures = [pool.submit(work, i, on_chunk) for i in range(1, len(groups))] if pool is not None else []
+            work(0, report)
+            pending = set(futures)
+            while pending:
+                pending = wait(pending, timeout=0.2)[1]
+                if progress is not None:
+                    progress(min(1.0, done[0] / total))
+    finally:                         # (after the results are read: a released data may get a new plan)
+        for g, data in zip(groups, datas):
+            release_data(g.model, data)
     if errors:
         raise errors[0]
     from .results import assemble, concat_results, concat_traces
@@ -256,20 +273,12 @@ def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], Non
                                                                       "mujoco_warnings": warned}, tr)
 
 
-def _run_one(g: Any, s: Any, n_steps: int, chunk: int, traces: bool, strut_callback: bool,
+def _run_one(g: Any, data: mujoco.MjData, plan: Plan, s: Any, n_steps: int, chunk: int, traces: bool,
              on_chunk: Callable[[int], None]) -> tuple:
-    """Prepare, run and reduce one group: (group, metric arrays, MuJoCo warnings, traces or None)."""
-    data = acquire_data(g.model)
-    if g.lay.drive_dof is not None:
-        data.qvel[g.lay.drive_dof] = g.lay.hfield_road.speed
-    plan = Plan.for_data(_K, g.model, data, g.lay, g.coeffs, g.lay.strut_rest, g.inputs, g.unilateral,
-                         s.integrator, s.settle_step, s.dt, strut_callback, n_steps if traces else 0)
-    try:
-        with registered([plan], [data]):
-            stable = run_group(g.model, g.lay, plan, data, n_steps, chunk, freeze, on_chunk)
-        warned = check_warnings(plan.warn)
-    finally:
-        release_data(g.model, data)
+    """Run and reduce one group set up on ``data`` and ``plan``: (group, metric arrays, MuJoCo
+    warnings, traces or None)."""
+    stable = run_group(g.model, g.lay, plan, data, n_steps, chunk, freeze, on_chunk)
+    warned = check_warnings(plan.warn)
     dofs = tuple(g.lay.body_dof)
     return g, results(plan, stable, s.dt, dofs), warned, (_traces(g, plan, s, n_steps, dofs) if traces else None)
 
