@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copyreg
 import io
+import math
 import pickle
 from typing import Any
 
@@ -31,7 +32,8 @@ def _individual(cls: type, schema: tuple, blob: bytes, rest: dict) -> Any:
     ind = cls.__new__(cls)
     buf = np.frombuffer(blob, dtype=np.float64)
     state, o = {}, 0
-    for name, shape, size in schema:
+    for name, shape in schema:
+        size = math.prod(shape)
         state[name] = buf[o:o + size].reshape(shape).copy()
         o += size
     state.update(rest)
@@ -39,18 +41,21 @@ def _individual(cls: type, schema: tuple, blob: bytes, rest: dict) -> Any:
     return ind
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _reduce_individual(ind: Individual) -> tuple:
+    # (the native float64 descriptor only; any other dtype pickles as it is, in ``rest``)
     layout, parts, rest = [], [], {}
     for name, v in ind.__dict__.items():
-        if type(v) is np.ndarray and v.dtype == np.float64:
-            layout.append((name, v.shape, v.size))
-            parts.append(v.reshape(-1))
+        if type(v) is np.ndarray and v.dtype is _F64:
+            layout.append((name, v.shape))
+            parts.append(v.tobytes())
         else:
             rest[name] = v
     key = tuple(layout)
     schema = _SCHEMAS.setdefault(key, key)
-    blob = np.concatenate(parts).tobytes() if parts else b""
-    return _individual, (type(ind), schema, blob, rest)
+    return _individual, (type(ind), schema, b"".join(parts), rest)
 
 
 def dumps(obj: Any) -> bytes:
