@@ -20,6 +20,7 @@ to the NumPy engine with a warning (:func:`hps_mujoco.rollout.simulate_batch`).
 
 from __future__ import annotations
 
+import heapq
 import os
 import threading
 import time
@@ -90,22 +91,50 @@ def release_data(model: mujoco.MjModel, data: mujoco.MjData) -> None:
             _POOL.popitem(last=False)
 
 
+_FREE_ROWS: list[int] = []        # registry rows not in use (a heap: the lowest first), once the kernels load
+_USED_ROWS: set[int] = set()
+
+
+def _take_row(k: Any, p: Plan) -> int:
+    """Write ``p`` into the lowest free registry row (the in-use flag last, then the high-water
+    mark, so a lookup on another thread sees a whole row or none) and return it."""
+    if not _FREE_ROWS and not _USED_ROWS:
+        _FREE_ROWS.extend(range(k.MAX_DATA))
+    if not _FREE_ROWS:
+        raise RuntimeError(f"more than {k.MAX_DATA} MjData registered with the native engine at once")
+    r = heapq.heappop(_FREE_ROWS)
+    reg = k.REGISTRY
+    reg[r, 0], reg[r, 1], reg[r, 2] = p.data_address, p.ip.ctypes.data, p.fp.ctypes.data
+    reg[r, 3] = 1
+    _USED_ROWS.add(r)
+    reg[k.MAX_DATA, 0] = max(_USED_ROWS) + 1
+    return r
+
+
+def _free_row(k: Any, r: int) -> None:
+    reg = k.REGISTRY
+    reg[r, 3] = 0                     # the in-use flag first
+    reg[r, 0] = reg[r, 1] = reg[r, 2] = 0
+    _USED_ROWS.discard(r)
+    heapq.heappush(_FREE_ROWS, r)
+    reg[k.MAX_DATA, 0] = max(_USED_ROWS) + 1 if _USED_ROWS else 0
+
+
 @contextmanager
 def registered(plans: list[Plan], datas: list[mujoco.MjData]) -> Iterator[None]:
     """Register the plans in the compiled registry and make sure the callbacks reach them."""
     global _installed
     k = _K
-    rows = []
+    rows: list[int] = []
     with ExitStack() as stack:
         with _lock:
-            for p in plans:
-                free = np.flatnonzero(k.REGISTRY[:k.MAX_DATA, 3] == 0)
-                if free.size == 0:
-                    raise RuntimeError(f"more than {k.MAX_DATA} MjData registered with the native engine at once")
-                r = int(free[0])
-                k.REGISTRY[r] = [p.data_address, p.ip.ctypes.data, p.fp.ctypes.data, 1]
-                k.REGISTRY[k.MAX_DATA, 0] = max(int(k.REGISTRY[k.MAX_DATA, 0]), r + 1)
-                rows.append(r)
+            try:
+                for p in plans:
+                    rows.append(_take_row(k, p))
+            except BaseException:
+                for r in rows:
+                    _free_row(k, r)
+                raise
             foreign = _installed == 0 and mujoco.get_mjcb_passive() is not None
             direct = not foreign
             if direct:
@@ -121,9 +150,7 @@ def registered(plans: list[Plan], datas: list[mujoco.MjData]) -> Iterator[None]:
             stack.close()
             with _lock:
                 for r in rows:
-                    k.REGISTRY[r] = 0
-                used = np.flatnonzero(k.REGISTRY[:k.MAX_DATA, 3])
-                k.REGISTRY[k.MAX_DATA, 0] = int(used[-1]) + 1 if used.size else 0
+                    _free_row(k, r)
                 if direct:
                     _installed -= len(plans)
                     if _installed == 0:

@@ -179,6 +179,7 @@ class Plan:
         ip[k.I_QFRC], ip[k.I_QACC] = data.qfrc_passive.ctypes.data, data.qacc.ctypes.data
         ip[k.I_QPOS], ip[k.I_QVEL] = data.qpos.ctypes.data, data.qvel.ctypes.data     # MjData's own buffers
         self.data_address = data._address
+        self.fp = np.zeros(k.F_SIZE)
         self.warn = warning_counts(data)             # MuJoCo's warning counts: a view into the data
 
     def configure(self, coeffs: StrutCoefficients, rest: np.ndarray, road: RoadInputs, unilateral: np.ndarray,
@@ -191,35 +192,23 @@ class Plan:
         ints[k.I_SIZE:] = 0
         floats[o["acc_size"]:] = 0.0
         floats[:o["acc_size"]] = st["acc0"]
-        for slot in (k.I_CALLS, k.I_STEP, k.I_COUNT, k.I_PEND):
-            ip[slot] = 0
-        keep = self._keep = [st]
-
-        def addr(a: np.ndarray) -> int:
-            a = np.ascontiguousarray(a)
-            keep.append(a)
-            return a.ctypes.data
-
-        fp = self.fp = np.zeros(k.F_SIZE)
-        fp[k.F_DT] = dt
-        ip[k.I_NSTAGE] = len(stage_fractions(integrator))
-        ip[k.I_T] = road.rate.shape[1]
+        ip[k.I_CALLS] = ip[k.I_STEP] = ip[k.I_COUNT] = ip[k.I_PEND] = 0
+        table, stops, iso = _strut_slots(k, coeffs, rest)
+        ridx, z, rate = _road_slots(road)
+        self.wk, sos = _wk_slots(dt)
+        self._keep = [st, table, ridx, z, rate, sos]         # what the plan's addresses point into
+        self.fp[k.F_DT] = dt
+        ip[k.I_NSTAGE] = _stages(integrator)
+        ip[k.I_T] = rate.shape[1]
         ip[k.I_SETTLE] = settle_step
         ip[k.I_STRUTS_ON] = int(strut_callback)
-        ip[k.I_SC] = addr(_strut_table(k, coeffs, rest))
+        ip[k.I_SC] = table.ctypes.data
         ip[k.I_TP] = _tire_table(k, st, lay, unilateral).ctypes.data
-        ip[k.I_RIDX] = addr(road.index.reshape(-1).astype(np.int64))
-        ip[k.I_RZ], ip[k.I_RRATE] = addr(road.z), addr(road.rate)
-        fs = 1.0 / dt
-        self.wk = WK_MIN_SAMPLE_RATE * (1 - 1e-12) <= fs <= WK_MAX_SAMPLE_RATE * (1 + 1e-12)
-        sos = _sos(fs) if self.wk else np.zeros((4, 6))
-        if sos.shape != (4, 6):
-            raise RuntimeError(f"the native recorder runs four Wk sections, the design has {sos.shape[0]}")
+        ip[k.I_RIDX], ip[k.I_RZ], ip[k.I_RRATE] = ridx.ctypes.data, z.ctypes.data, rate.ctypes.data
         ip[k.I_WKS] = 4 if self.wk else 0
-        ip[k.I_WKSOS] = addr(sos)
-        stops = bool(np.array_equal(coeffs.x_comp, coeffs.travel_comp) and np.array_equal(coeffs.x_ext, coeffs.travel_ext))
-        ip[k.I_STOPS_AT_TRAVEL] = int(stops)
-        ip[k.I_ISO] = int(coeffs.isothermal)   # as the NumPy kernel: the V0/V form only if the whole batch is isothermal
+        ip[k.I_WKSOS] = sos.ctypes.data
+        ip[k.I_STOPS_AT_TRAVEL] = stops
+        ip[k.I_ISO] = iso
         self.trace_cols = st["trace_cols"]
         self.trace = np.zeros((trace_rows, self.trace_cols)) if trace_rows else None
         ip[k.I_TRACE] = self.trace.ctypes.data if trace_rows else 0
@@ -247,15 +236,58 @@ class Plan:
         return bad
 
 
-_TABLES = IdentityMemo()
+_TABLES, _ROADS = IdentityMemo(), IdentityMemo()
 
 
-def _strut_table(k: Any, c: StrutCoefficients, rest: np.ndarray) -> np.ndarray:
-    """:func:`strut_table`, memoised by identity when nothing can change it: coefficients whose arrays
-    are read-only (those memoised by the rollout for frozen designs) and read-only rest lengths."""
+def _strut_slots(k: Any, c: StrutCoefficients, rest: np.ndarray) -> tuple[np.ndarray, int, int]:
+    """(:func:`strut_table`, the stops-at-travel flag, the isothermal flag) of a batch's struts,
+    memoised by identity when nothing can change them: coefficients whose arrays are read-only
+    (those the rollout memoises for frozen designs) and read-only rest lengths."""
+    def build() -> tuple[np.ndarray, int, int]:
+        stops = np.array_equal(c.x_comp, c.travel_comp) and np.array_equal(c.x_ext, c.travel_ext)
+        # as the NumPy kernel: the V0/V form only if the whole batch is isothermal
+        return strut_table(k, c, rest.reshape(-1)), int(stops), int(c.isothermal)
     if c.k_comp.flags.writeable or rest.flags.writeable:
-        return strut_table(k, c, rest.reshape(-1))
-    return _TABLES.get((c, rest, k), (), lambda: strut_table(k, c, rest.reshape(-1)))
+        return build()
+    return _TABLES.get((c, rest, k), (), build)
+
+
+def _road_slots(road: RoadInputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The road inputs as the kernel reads them: (input index per tire (n M,) int64, z, rate),
+    C-contiguous; memoised by identity for read-only inputs (those the rollout memoises)."""
+    def build() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return (road.index.reshape(-1).astype(np.int64), np.ascontiguousarray(road.z),
+                np.ascontiguousarray(road.rate))
+    if road.z.flags.writeable or road.rate.flags.writeable or road.index.flags.writeable:
+        return build()
+    return _ROADS.get((road,), (), build)
+
+
+_WK: dict = {}
+
+
+def _wk_slots(dt: float) -> tuple[bool, np.ndarray]:
+    """(the Wk weighting runs at this step, its four sections (4, 6)), per time step dt s."""
+    hit = _WK.get(dt)
+    if hit is None:
+        fs = 1.0 / dt
+        wk = WK_MIN_SAMPLE_RATE * (1 - 1e-12) <= fs <= WK_MAX_SAMPLE_RATE * (1 + 1e-12)
+        sos = _sos(fs) if wk else np.zeros((4, 6))
+        if sos.shape != (4, 6):
+            raise RuntimeError(f"the native recorder runs four Wk sections, the design has {sos.shape[0]}")
+        hit = _WK[dt] = (wk, sos)
+    return hit
+
+
+_STAGES: dict = {}
+
+
+def _stages(integrator: str) -> int:
+    """Evaluations of the passive stage per step (1, or 4 for RK4)."""
+    n = _STAGES.get(integrator)
+    if n is None:
+        n = _STAGES[integrator] = len(stage_fractions(integrator))
+    return n
 
 
 def strut_table(k: Any, c: StrutCoefficients, rest: np.ndarray) -> np.ndarray:
