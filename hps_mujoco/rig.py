@@ -40,7 +40,6 @@ Figures 3 and 4b.
 
 from __future__ import annotations
 
-import argparse
 import math
 from dataclasses import dataclass, field
 
@@ -315,26 +314,5 @@ def run_rig_for_figure(strut: StrutParams, load: float, amplitude: float = PAPER
     return {"x": r.displacement, "xdot": r.velocity, "force": r.force}
 
 
-# ---------------------------------------------------------------------------------------------
-# CLI: hps rig lives in hps_mujoco.cli.rig; these names stay importable from here.
-
-def add_rig_parser(subparsers) -> argparse.ArgumentParser:
-    """Register the ``rig`` subcommand on an argparse ``subparsers`` object (:mod:`hps_mujoco.cli.rig`)."""
-    from .cli.rig import add_rig_parser as add
-    return add(subparsers)
-
-
-def cmd_rig(a: argparse.Namespace) -> int:
-    """``hps rig`` (:func:`hps_mujoco.cli.rig.run`); bad input raises ParameterError."""
-    from .cli.rig import run
-    return run(a)
-
-
-def format_rig(s: dict) -> str:
-    """Readable summary of :meth:`RigResult.summary` (:func:`hps_mujoco.cli.rig.format_rig`)."""
-    from .cli.rig import format_rig as fmt
-    return fmt(s)
-
-
 __all__ = ["RigSettings", "RigResult", "RigSelfCheckError", "check_stroke", "min_gas_height", "run_rig", "run_rig_for_figure", "closed_form_force", "static_load",
-           "damping_energy_per_cycle", "add_rig_parser", "cmd_rig", "format_rig", "build_rig", "CSV_COLUMNS"]
+           "damping_energy_per_cycle", "build_rig", "CSV_COLUMNS"]

@@ -17,7 +17,9 @@ import numpy as np
 import pytest
 
 from hps_mujoco.params import ParameterError, StrutParams
-from hps_mujoco.rig import CSV_COLUMNS, RigSettings, add_rig_parser, cmd_rig, run_rig, run_rig_for_figure
+from hps_mujoco.cli.rig import add_rig_parser
+from hps_mujoco.cli.rig import run as cmd_rig
+from hps_mujoco.rig import CSV_COLUMNS, RigSettings, run_rig, run_rig_for_figure
 
 RHO, D1, D2, CS, CD = 850.0, 0.190, 0.150, 0.65, 0.65          # Table 1
 A1, A2 = math.pi * D1**2 / 4, math.pi * D2**2 / 4
