@@ -207,6 +207,7 @@ def run_group(model: mujoco.MjModel, lay: BatchLayout, plan: Plan, data: mujoco.
 
 
 _POOL_THREADS: ThreadPoolExecutor | None = None
+_POOL_MAX_THREADS = 256           # at most this many groups step at once in one process
 
 
 def _thread_pool() -> ThreadPoolExecutor:
@@ -218,7 +219,7 @@ def _thread_pool() -> ThreadPoolExecutor:
     global _POOL_THREADS
     with _lock:
         if _POOL_THREADS is None:
-            _POOL_THREADS = ThreadPoolExecutor(max_workers=4 * MAX_THREADS, thread_name_prefix="hps-native")
+            _POOL_THREADS = ThreadPoolExecutor(max_workers=_POOL_MAX_THREADS, thread_name_prefix="hps-native")
         return _POOL_THREADS
 
 
@@ -228,7 +229,6 @@ def _forget_pool() -> None:
 
 
 os.register_at_fork(after_in_child=_forget_pool)
-MAX_THREADS = 64
 
 
 def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], None] | None, strut_callback: bool,
