@@ -232,7 +232,7 @@ os.register_at_fork(after_in_child=_forget_pool)
 
 
 def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], None] | None, strut_callback: bool,
-               info: dict):
+               info: dict, comfort: bool = True):
     """Run the prepared groups (:class:`hps_mujoco.rollout.Prepared`), one thread each, and return the
     :class:`~hps_mujoco.rollout.BatchResult` of all their copies in order.
 
@@ -274,7 +274,8 @@ def run_native(groups: list, s, *, traces: bool, progress: Callable[[float], Non
             if g.lay.drive_dof is not None:
                 data.qvel[g.lay.drive_dof] = g.lay.hfield_road.speed
             plans.append(Plan.for_data(_K, g.model, data, g.lay, g.coeffs, g.lay.strut_rest, g.inputs, g.unilateral,
-                                       s.integrator, s.settle_step, s.dt, strut_callback, n_steps if traces else 0))
+                                       s.integrator, s.settle_step, s.dt, strut_callback, n_steps if traces else 0,
+                                       comfort))
         with registered(plans, datas):
             pool = _thread_pool() if len(groups) > 1 else None
             futures = [pool.submit(work, i, on_chunk) for i in range(1, len(groups))] if pool is not None else []

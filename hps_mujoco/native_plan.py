@@ -138,9 +138,10 @@ class Plan:
 
     def __init__(self, k: Any, model: mujoco.MjModel, data: mujoco.MjData, lay: BatchLayout,
                  coeffs: StrutCoefficients, rest: np.ndarray, road: RoadInputs, unilateral: np.ndarray,
-                 integrator: str, settle_step: int, dt: float, strut_callback: bool, trace_rows: int) -> None:
+                 integrator: str, settle_step: int, dt: float, strut_callback: bool, trace_rows: int,
+                 comfort: bool = True) -> None:
         self._allocate(k, data, lay)
-        self.configure(coeffs, rest, road, unilateral, integrator, settle_step, dt, strut_callback, trace_rows)
+        self.configure(coeffs, rest, road, unilateral, integrator, settle_step, dt, strut_callback, trace_rows, comfort)
 
     def _allocate(self, k: Any, data: mujoco.MjData, lay: BatchLayout) -> None:
         """The plan's two private blocks and their views, for ``data`` of a batch laid out as ``lay``."""
@@ -183,7 +184,8 @@ class Plan:
         self.warn = warning_counts(data)             # MuJoCo's warning counts: a view into the data
 
     def configure(self, coeffs: StrutCoefficients, rest: np.ndarray, road: RoadInputs, unilateral: np.ndarray,
-                  integrator: str, settle_step: int, dt: float, strut_callback: bool, trace_rows: int) -> None:
+                  integrator: str, settle_step: int, dt: float, strut_callback: bool, trace_rows: int,
+                  comfort: bool = True) -> None:
         """Set the plan up for one rollout of its data from the reset state: zeroed counters, events
         and filter states, the accumulators' initial row, this batch's designs, road and settings."""
         k, st, lay, ip = self.k, self._st, self.lay, self.ip
@@ -196,6 +198,7 @@ class Plan:
         table, stops, iso = _strut_slots(k, coeffs, rest)
         ridx, z, rate = _road_slots(road)
         self.wk, sos = _wk_slots(dt)
+        self.wk = self.wk and comfort        # comfort=False: the Wk weighting is not asked for
         self._keep = [st, table, ridx, z, rate, sos]         # what the plan's addresses point into
         self.fp[k.F_DT] = dt
         ip[k.I_NSTAGE] = _stages(integrator)

@@ -32,7 +32,8 @@ class Reducer:
 
     def __init__(self, coeffs: StrutCoefficients, rest: np.ndarray, tire_stiffness: np.ndarray,
                  tire_spring_length: np.ndarray, tire_load: np.ndarray, unilateral: np.ndarray,
-                 dofs: tuple[str, ...], seat_xy: np.ndarray, settle_step: int, dt: float, settle: float) -> None:
+                 dofs: tuple[str, ...], seat_xy: np.ndarray, settle_step: int, dt: float, settle: float,
+                 comfort: bool = True) -> None:
         n, K = rest.shape
         M = tire_stiffness.shape[1]
         self.n, self.K, self.M = n, K, M
@@ -61,7 +62,7 @@ class Reducer:
         self.lift_offs, self.no_contact, self.airborne = z((n, M)), z((n, M)), z((n, M), bool)
         self.max_comp, self.max_ext = np.full(shape, -np.inf), np.full(shape, -np.inf)
         try:
-            self.wk = WkComfort(dt, settle, n)
+            self.wk = WkComfort(dt, settle, n) if comfort else None    # comfort=False: not asked for
         except ParameterError:
             self.wk = None                 # 1/dt outside the weighting's range: Wk metrics are null
         self.k0 = 0

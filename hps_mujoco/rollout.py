@@ -119,7 +119,7 @@ def simulate_batch(struts: Sequence[Any], road: Any, vehicle: Any = QuarterVehic
                    progress: Callable[[float], None] | None = None,
                    strut_callback: bool = True, road_mode: str = "plate", speed: float | None = None,
                    hfield_spacing: float | None = None, engine: str = "native", threads: int = 1,
-                   road_delay: bool = True) -> BatchResult:
+                   road_delay: bool = True, comfort: bool = True) -> BatchResult:
     """Simulate ``len(struts)`` candidates on ``road``, all in one MuJoCo model.
 
     struts: per candidate a StrutParams (all struts) or a mapping slot -> StrutParams; road: a
@@ -134,7 +134,9 @@ def simulate_batch(struts: Sequence[Any], road: Any, vehicle: Any = QuarterVehic
     threads: native engine only, the batch is split over this many threads. road_delay=False
     (plate mode only) gives every tire the road at s = v t, with no wheelbase delay, as an in-phase
     four-post rig would (for checks: a vehicle of identical corners then moves like its corner).
-    Returns a :class:`BatchResult`. A candidate that diverges is flagged unstable and frozen at
+    comfort=False leaves out the ISO 2631-1 Wk weighting of the seat acceleration (its metrics
+    ``wrms_seat_wk``, ``vdv_seat_wk``, ``crest_factor_seat_wk`` are NaN; every other metric is the
+    same): for searches that do not use them. Returns a :class:`BatchResult`. A candidate that diverges is flagged unstable and frozen at
     equilibrium; the others keep their results.
     """
     n = len(struts)
@@ -165,9 +167,11 @@ def simulate_batch(struts: Sequence[Any], road: Any, vehicle: Any = QuarterVehic
     info = _info(road, s.n_steps, n, road_mode, groups[0].hroad)
     if engine == "native":
         from .native import run_native
-        return run_native(groups, s, traces=traces, progress=progress, strut_callback=strut_callback, info=info)
+        return run_native(groups, s, traces=traces, progress=progress, strut_callback=strut_callback, info=info,
+                          comfort=comfort)
     g = groups[0]
-    return _run_numpy(g.model, g.lay, g.coeffs, g.inputs, g.unilateral, s, traces, progress, strut_callback, info)
+    return _run_numpy(g.model, g.lay, g.coeffs, g.inputs, g.unilateral, s, traces, progress, strut_callback, info,
+                      comfort)
 
 
 def _check_threads(threads: int, n: int) -> int:
@@ -234,15 +238,16 @@ def rest_lengths(model: mujoco.MjModel, lay: BatchLayout) -> np.ndarray:
 
 
 def make_reducer(lay: BatchLayout, coeffs: StrutCoefficients, rest: np.ndarray, unilateral: np.ndarray,
-                 s: RolloutSettings) -> Reducer:
-    """The :class:`Reducer` of a batch."""
+                 s: RolloutSettings, comfort: bool = True) -> Reducer:
+    """The :class:`Reducer` of a batch (``comfort``: with the Wk weighting)."""
     return Reducer(coeffs, rest, lay.tire_stiffness, lay.tire_spring_length, lay.tire_load, unilateral,
-                   tuple(lay.body_dof), np.array([u.seat_xy for u in lay.units]), s.settle_step, s.dt, s.settle)
+                   tuple(lay.body_dof), np.array([u.seat_xy for u in lay.units]), s.settle_step, s.dt, s.settle,
+                   comfort)
 
 
 def _run_numpy(model: mujoco.MjModel, lay: BatchLayout, coeffs: StrutCoefficients, inputs: RoadInputs,
                unilateral: np.ndarray, s: RolloutSettings, traces: bool, progress: Callable[[float], None] | None,
-               strut_callback: bool, info: dict) -> BatchResult:
+               strut_callback: bool, info: dict, comfort: bool = True) -> BatchResult:
     data = mujoco.MjData(model)
     rest = rest_lengths(model, lay)
     if lay.drive_dof is not None:
@@ -251,7 +256,7 @@ def _run_numpy(model: mujoco.MjModel, lay: BatchLayout, coeffs: StrutCoefficient
     chunk = max(1, min(int(s.chunk_steps), n_steps))
     handler = StrutHandler(model, data, lay, coeffs, rest, inputs, unilateral, s.integrator)
     recorder = Recorder(model, data, chunk, traces, s.integrator)
-    reducer = make_reducer(lay, coeffs, rest, unilateral, s)
+    reducer = make_reducer(lay, coeffs, rest, unilateral, s, comfort)
     collect = TraceCollector(lay, coeffs, inputs) if traces else None
     dofs = list(lay.body_dof.values())
     with callbacks(data, passive=recording(recorder, handler if strut_callback else None)):

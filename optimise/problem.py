@@ -139,8 +139,10 @@ def evaluate_designs(designs_mm: np.ndarray, settings: StudySettings, threads: i
     designs_mm = np.atleast_2d(np.asarray(designs_mm, dtype=float))
     struts = struts_from_designs(designs_mm, base=settings.base_strut())
     try:
+        # comfort=False: the study's objectives and constraints use no ISO 2631-1 Wk metric, so the
+        # engine skips the weighting filter (the other metrics are the same)
         res = simulate_batch(struts, settings.road_model(), settings.vehicle(), settings.rollout_settings(),
-                             threads=threads)
+                             threads=threads, comfort=False)
     except RuntimeError:
         # MuJoCo reset the whole batch after a non-finite state (the force bounds should prevent
         # it): every candidate of this shard is reported unstable rather than crashing the run

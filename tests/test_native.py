@@ -244,3 +244,19 @@ def test_threads_in_a_forked_child_after_the_parent_used_them():
     with multiprocessing.get_context("fork").Pool(1) as pool:
         child = pool.apply_async(_forked_rms, (0,)).get(timeout=60)
     assert child == parent
+
+
+@pytest.mark.parametrize("engine", ["native", "numpy"])
+def test_comfort_off_leaves_out_only_the_wk_metrics(engine):
+    s = RolloutSettings(duration=1.0, settle=0.2, dt=1e-3, integrator="euler")
+    struts = [NOMINAL, STIFF, OPTIMUM]
+    road = BumpRoad(height=0.05, start_time=0.3)
+    on = simulate_batch(struts, road, settings=s, engine=engine)
+    off = simulate_batch(struts, road, settings=s, engine=engine, comfort=False)
+    wk = {"wrms_seat_wk", "vdv_seat_wk", "crest_factor_seat_wk", "wrms_sma_wk", "vdv_sma_wk"}
+    assert wk <= set(on.metrics) and np.isfinite(on.metrics["wrms_seat_wk"]).all()
+    for k, v in on.metrics.items():
+        if k in wk:
+            assert np.isnan(off.metrics[k]).all(), k
+        else:
+            assert np.array_equal(v, off.metrics[k], equal_nan=True), k
