@@ -331,7 +331,7 @@ def cached_batch(vehicles: tuple, dt: float, integrator: str, road_mode: str = "
     same = ("x", v0, len(vehicles)) if all(v is v0 for v in vehicles) else tuple(vehicles)
     key = (same, float(dt), integrator, road_mode,
            None if hfield_road is None else (hfield_road.digest, hfield_road.ncol), headless)
-    with _CACHE_LOCK:          # one build at a time: the native engine's workers prepare their groups at once
+    with _CACHE_LOCK:          # one build at a time (callers on several threads)
         hit = _CACHE.get(key)
         if hit is None:
             hit = build_batch(list(vehicles), dt, integrator, road_mode, hfield_road, headless=headless)

@@ -18,7 +18,7 @@ def warning_counts(data: mujoco.MjData) -> np.ndarray:
 
 
 def _counts(data: "mujoco.MjData | np.ndarray") -> np.ndarray:
-    return data if isinstance(data, np.ndarray) else data.warning.number
+    return data if isinstance(data, np.ndarray) else warning_counts(data)
 
 
 def check_reset(data: "mujoco.MjData | np.ndarray") -> None:

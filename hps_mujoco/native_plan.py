@@ -8,7 +8,7 @@ the batch layout (tendon and dof indices, wrap coefficients, seat coefficients, 
 initial row, the int plan's template, the tire table) is built once per layout and cached
 (:func:`_static`); the arrays the callback writes are carved from two private blocks, and a pooled
 ``MjData`` keeps its plan, reset and reconfigured per call (:meth:`Plan.for_data`), so a call only
-builds its strut table and points at its road. :func:`results` and :func:`trace_arrays` turn a
+points at its strut table, road and Wk sections (each memoised by identity for read-only inputs). :func:`results` and :func:`trace_arrays` turn a
 finished plan into the metric arrays of :class:`hps_mujoco.reduce.Reducer` and into trace arrays.
 """
 
@@ -119,17 +119,14 @@ def _sos(fs: float) -> np.ndarray:
     return sos
 
 
-def _private(shape: tuple[int, ...], dtype: Any = np.float64, fill: np.ndarray | None = None) -> np.ndarray:
-    """A zeroed array (or a copy of ``fill``) on cache lines of its own: the callback writes it every
-    step, so it must not share a 64-byte line with another thread's arrays (false sharing)."""
+def _private(shape: tuple[int, ...], dtype: Any = np.float64) -> np.ndarray:
+    """A zeroed array on cache lines of its own: the callback writes it every step, so it must not
+    share a 64-byte line with another thread's arrays (false sharing)."""
     dtype = np.dtype(dtype)
     size = int(np.prod(shape)) * dtype.itemsize
     buf = np.zeros(size + 256, dtype=np.uint8)
     off = 128 - buf.ctypes.data % 64
-    out = buf[off:off + size].view(dtype).reshape(shape)
-    if fill is not None:
-        out[...] = fill
-    return out
+    return buf[off:off + size].view(dtype).reshape(shape)
 
 
 class Plan:
@@ -146,13 +143,12 @@ class Plan:
     def _allocate(self, k: Any, data: mujoco.MjData, lay: BatchLayout) -> None:
         """The plan's two private blocks and their views, for ``data`` of a batch laid out as ``lay``."""
         n, K, M = lay.n, lay.K, lay.M
-        D = len(lay.body_dof)
-        ns, nt = n * K, n * M
-        self.n, self.K, self.M, self.D = n, K, M, D
+        ns = n * K
+        self.n, self.K, self.M, self.D = n, K, M, len(lay.body_dof)
         self.k = k
         st = self._st = _static(k, lay)
         self.lay = lay                  # not the data: a pool maps a data to its plan (weakly)
-        self.tire_static_flat = st["tire_static"]
+        self.tire_static = st["tire_static"]         # N (n M,): the statics' loads
         # two private blocks, carved into the arrays the callback writes (offsets in the layout cache)
         o = st["offsets"]
         ints = self._ints = _private((o["int_size"],), np.int64)
@@ -164,18 +160,10 @@ class Plan:
             ip[slot] = fb + 8 * off
         for slot, off in o["int_slots"]:
             ip[slot] = ib + 8 * off
-        self.acc = floats[:o["acc_size"]]
-        acc, nb = self.acc, D * k.NBA * n
-        self.body_acc = acc[:nb].reshape(D, k.NBA, n)
-        self.seat_acc = acc[nb:nb + k.NSA * n].reshape(k.NSA, n)
-        self.strut_acc = acc[nb + k.NSA * n:nb + k.NSA * n + k.NSTA * ns].reshape(k.NSTA, n, K)
-        self.tire_acc = acc[nb + k.NSA * n + k.NSTA * ns:].reshape(k.NTA, n, M)
-        ev = ints[k.I_SIZE:k.I_SIZE + n + k.NSE * ns + k.NTE * nt]
-        self.events = ev
-        self.copy_bad = ev[:n]
-        self.strut_events = ev[n:n + k.NSE * ns].reshape(k.NSE, n, K)
-        self.tire_events = ev[n + k.NSE * ns:].reshape(k.NTE, n, M)
-        self.wz = floats[o["wz"]:o["wz"] + 8 * n].reshape(4, 2, n)
+        # the unstable flags read between chunks (the metrics are read through the plan's addresses,
+        # :func:`hps_mujoco.native_metrics.metric_rows`)
+        self.copy_bad = ints[k.I_SIZE:k.I_SIZE + n]
+        self.strut_events = ints[k.I_SIZE + n:k.I_SIZE + n + k.NSE * ns].reshape(k.NSE, n, K)
         ip[k.I_TENLEN], ip[k.I_TENVEL] = data.ten_length.ctypes.data, data.ten_velocity.ctypes.data
         ip[k.I_QFRC], ip[k.I_QACC] = data.qfrc_passive.ctypes.data, data.qacc.ctypes.data
         ip[k.I_QPOS], ip[k.I_QVEL] = data.qpos.ctypes.data, data.qvel.ctypes.data     # MjData's own buffers
@@ -197,8 +185,8 @@ class Plan:
         ip[k.I_CALLS] = ip[k.I_STEP] = ip[k.I_COUNT] = ip[k.I_PEND] = 0
         table, stops, iso = _strut_slots(k, coeffs, rest)
         ridx, z, rate = _road_slots(road)
-        self.wk, sos = _wk_slots(dt)
-        self.wk = self.wk and comfort        # comfort=False: the Wk weighting is not asked for
+        wk, sos = _wk_slots(dt)
+        self.wk = wk and comfort             # comfort=False: the Wk weighting is not asked for
         self._keep = [st, table, ridx, z, rate, sos]         # what the plan's addresses point into
         self.fp[k.F_DT] = dt
         ip[k.I_NSTAGE] = _stages(integrator)
@@ -341,7 +329,7 @@ def results(plan: Plan, stable: np.ndarray, dt: float, dofs: tuple[str, ...]) ->
     ns = n * K
     nf, ni = sizes(n, K, M, D)
     f, i = np.empty(nf), np.empty(ni, dtype=np.int64)
-    metric_rows(plan.ip.ctypes.data, stable, plan.wk, dt, plan.tire_static_flat, f, i)
+    metric_rows(plan.ip.ctypes.data, stable, plan.wk, dt, plan.tire_static, f, i)
     out: dict = {"stable": stable.copy()}
     for r, role in enumerate(dofs):
         o = 3 * r * n

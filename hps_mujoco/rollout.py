@@ -136,8 +136,8 @@ def simulate_batch(struts: Sequence[Any], road: Any, vehicle: Any = QuarterVehic
     four-post rig would (for checks: a vehicle of identical corners then moves like its corner).
     comfort=False leaves out the ISO 2631-1 Wk weighting of the seat acceleration (its metrics
     ``wrms_seat_wk``, ``vdv_seat_wk``, ``crest_factor_seat_wk`` are NaN; every other metric is the
-    same): for searches that do not use them. Returns a :class:`BatchResult`. A candidate that diverges is flagged unstable and frozen at
-    equilibrium; the others keep their results.
+    same): for searches that do not use them. Returns a :class:`BatchResult`. A candidate that
+    diverges is flagged unstable and frozen at equilibrium; the others keep their results.
     """
     n = len(struts)
     if n == 0:

@@ -52,7 +52,6 @@ import argparse
 import ast
 import hashlib
 import json
-import math
 import os
 import re
 import sys
@@ -196,6 +195,8 @@ def reference_front(name: str) -> np.ndarray | None:
             return _nondominated(np.column_stack([P, 2.0 * h]))
     if base.startswith("wfg"):
         M = n_obj or 2
+        if base == "wfg2" and M == 2:
+            return _wfg2_front2().copy()      # the sampled front less the points the continuous one dominates
         S = 2.0 * np.arange(1, M + 1)
         X = _grid(M, {2: 5001, 3: 101}.get(M, 15))
         if base == "wfg3":
@@ -216,10 +217,7 @@ def reference_front(name: str) -> np.ndarray | None:
                 H[:, M - 1] = 1.0 - x1 * np.cos(5.0 * np.pi * x1) ** 2
         else:  # wfg4-9: concave
             H = _sphere_from_params(X)
-        front = _nondominated(H * S)
-        if base == "wfg2" and M == 2:
-            front = _wfg2_front2().copy()
-        return front
+        return _nondominated(H * S)
     return None
 
 

@@ -105,6 +105,7 @@ class StudySettings:
 
 
 def _built_once(s: StudySettings) -> tuple:
+    """:func:`_build` of these settings, built once per settings (memoised on their value)."""
     try:
         hash(s)
     except TypeError:             # a field given as a list: build it afresh (nothing to key it by)
@@ -113,7 +114,7 @@ def _built_once(s: StudySettings) -> tuple:
 
 
 def _build(s: StudySettings) -> tuple:
-    """(RolloutSettings, road, QuarterVehicleParams) of a study's settings, built once per settings."""
+    """(RolloutSettings, road, QuarterVehicleParams) of a study's settings."""
     from hps_mujoco.params import QuarterVehicleParams
     from hps_mujoco.roads import parse_road
     from hps_mujoco.rollout import RolloutSettings
@@ -202,8 +203,9 @@ class SuspensionProblem(Problem):
     """pymoo problem: 3 variables (mm), 2 objectives, 2 inequality constraints (see module doc).
 
     executor: any concurrent.futures.Executor (None = in-process); n_shards: shards per evaluation
-    (default: one per worker); threads: native-engine threads of an in-process evaluation. ``n_evals`` counts simulated designs. The executor is not pickled
-    (so an algorithm holding this problem can be checkpointed); reattach with ``attach_executor``.
+    (default: one per worker); threads: native-engine threads of an in-process evaluation.
+    ``n_evals`` counts simulated designs. The executor is not pickled (so an algorithm holding this
+    problem can be checkpointed); reattach with ``attach_executor``.
     """
 
     def __init__(self, settings: StudySettings = StudySettings(), executor: Executor | None = None,
