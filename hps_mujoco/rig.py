@@ -31,7 +31,7 @@ The energy dissipated per cycle is the loop area, the integral of F dx over the 
 eq. 9 damping it is (4/3) A^3 w^2 (k_comp + k_reb) (the gas spring and the elastic stops return
 what they store), reported beside it.
 
-CLI: :func:`add_rig_parser` registers ``hps rig`` (``--amplitude-m --frequency-hz --cycles --d0-mm
+CLI: :func:`hps_mujoco.cli.rig.add_rig_parser` registers ``hps rig`` (``--amplitude-m --frequency-hz --cycles --d0-mm
 --dv1-mm --h0-mm --polytropic-exponent --charge-pressure-mpa --no-end-stops --dt --json --csv``);
 the CSV has the header ``time_s,displacement_m,velocity_mps,force_n`` (force in N, displacement
 the compression from equilibrium in m) and holds the force-displacement and force-velocity loops of
